@@ -1,0 +1,33 @@
+# armtwin: every target creates or reuses .venv from a bare Python 3.11 and installs what it needs.
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BENCH_VENV := .venv-bench
+STAMP := $(VENV)/.installed
+BENCH_STAMP := $(BENCH_VENV)/.installed
+
+.PHONY: demo test bench clean
+
+$(STAMP): pyproject.toml
+	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/python -m pip install -q --upgrade pip
+	$(VENV)/bin/python -m pip install -q -e '.[test]'
+	touch $(STAMP)
+
+# The benchmark environment also holds the peer (py-opw-kinematics), which the project itself never needs.
+$(BENCH_STAMP): pyproject.toml
+	test -x $(BENCH_VENV)/bin/python || $(PYTHON) -m venv $(BENCH_VENV)
+	$(BENCH_VENV)/bin/python -m pip install -q --upgrade pip
+	$(BENCH_VENV)/bin/python -m pip install -q -e . 'py-opw-kinematics>=1.3'
+	touch $(BENCH_STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/armtwin demo --out out
+
+test: $(STAMP)
+	$(VENV)/bin/python -m pytest
+
+bench: $(BENCH_STAMP)
+	$(BENCH_VENV)/bin/python benchmarks/ik.py
+
+clean:
+	rm -rf $(VENV) $(BENCH_VENV) out

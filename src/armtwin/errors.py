@@ -1,0 +1,32 @@
+"""Error types. Each carries what a user needs to fix the input; the CLI prints str(error) and exits non-zero."""
+
+from __future__ import annotations
+
+
+class ArmtwinError(Exception):
+    """Base of every error armtwin raises on purpose."""
+
+
+class RobotFileError(ArmtwinError):
+    """A robot description file is missing, malformed or inconsistent."""
+
+    def __init__(self, source: str, field: str, message: str):
+        self.source, self.field = source, field
+        super().__init__(f"{source}: {field}: {message}")
+
+
+class InputError(ArmtwinError):
+    """A value a user gave has the wrong shape, is not finite, or does not parse."""
+
+
+class Unreachable(ArmtwinError):
+    """A pose lies outside the arm's workspace; distance_m says by how much."""
+
+    def __init__(self, distance_m: float, detail: str = ""):
+        self.distance_m = float(distance_m)
+        text = f"pose out of reach by {self.distance_m * 1000.0:.3f} mm"
+        super().__init__(f"{text} ({detail})" if detail else text)
+
+
+class NoSolutionInLimits(ArmtwinError):
+    """The pose is reachable, but every IK solution breaks a joint limit or the requested CONFIG."""

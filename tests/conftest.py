@@ -1,0 +1,41 @@
+"""Shared fixtures: the embedded robots, random joint samples and the ../shared reference data."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from armtwin import load_robot
+
+SHARED = Path(os.environ.get("ARMTWIN_SHARED", Path(__file__).resolve().parents[2] / "shared"))
+
+
+def shared_path(*parts: str) -> Path:
+    """A file under ../shared, or a skip with the reason when the folder is absent."""
+    path = SHARED.joinpath(*parts)
+    if not path.exists():
+        pytest.skip(f"reference data not found at {path} (set ARMTWIN_SHARED to the shared/ folder)")
+    return path
+
+
+@pytest.fixture(scope="session")
+def ic():
+    return load_robot("r2000ic_210f")
+
+
+@pytest.fixture(scope="session")
+def ib():
+    return load_robot("r2000ib_210f")
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20261214)
+
+
+def random_joints(model, n: int, rng, margin: float = 0.0) -> np.ndarray:
+    """n pendant joint vectors uniform in the box limits (shrunk by margin rad)."""
+    return rng.uniform(model.limits.lower + margin, model.limits.upper - margin, size=(n, 6))
