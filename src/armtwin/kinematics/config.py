@@ -23,8 +23,10 @@ from armtwin.model.robot import Geometry
 
 #: Joints whose turn numbers a CONFIG string carries (0-based indices of J1, J4, J6).
 TURN_JOINTS = (0, 3, 5)
-#: Angles within this of a label boundary take the boundary's label (F, U, T).
+#: Values within this of a label boundary take the boundary's label (F, U, T).
 BOUNDARY_EPS = 1e-9
+#: The elbow angle is only √ε-conditioned at a stretched elbow, so its boundary is wider.
+ELBOW_EPS = 1e-7
 
 _CONFIG_RE = re.compile(
     r"^\s*'?\s*([NF])\s*([UD])\s*([TB])\s*(?:,?\s*(-?\d+)\s*,?\s*(-?\d+)\s*,?\s*(-?\d+))?\s*'?\s*$", re.I)
@@ -68,7 +70,7 @@ def labels(xp, g: Geometry, J1, J2, J3, J4, J5, J6):
     """(flip, up, front, t1, t4, t6) of pendant joints, for floats (xp=SCALAR) or arrays (xp=VECTOR)."""
     return (
         J5 >= -BOUNDARY_EPS,
-        xp.cos(J3 + J2 + g.elbow_angle) > -BOUNDARY_EPS,
+        xp.cos(J3 + J2 + g.elbow_angle) > -ELBOW_EPS,
         wrist_radial(xp, g, J2, J3) > -BOUNDARY_EPS,
         turn_number(xp, J1), turn_number(xp, J4), turn_number(xp, J6),
     )

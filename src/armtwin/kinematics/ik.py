@@ -33,6 +33,8 @@ SHOULDER_EPS = 1e-9
 #: Batch IK works on chunks of this many poses, which keep the temporaries in cache.
 CHUNK = 4096
 TWO_PI = 2.0 * math.pi
+#: Branches closer than this (rad, every joint) are one solution (the elbow pair is √ε-conditioned).
+DISTINCT_TOL = 1e-7
 
 
 def _branches(xp, g: Geometry, n, o, a, p, ref1, ref4):
@@ -91,27 +93,24 @@ def _branches(xp, g: Geometry, n, o, a, p, ref1, ref4):
             m01 = cphi * u1 + sphi * oz
             m02 = cphi * u2 - sphi * nz
             m20 = sphi * u0 + cphi * az
+            m21 = sphi * u1 - cphi * oz
             sin5 = xp.sqrt(m01 * m01 + m02 * m02)
             j5 = -xp.atan2(sin5, m00)
+            # a = −J4 from M10 = sin a sin b and M20 = −cos a sin b; at J5 ≈ 0, a = −ref4.
             t4 = xp.atan2(w0, -m20)
-            t6 = xp.atan2(m01, m02)
-            j4, j6 = -t4, -t6
-            j4f, j6f = xp.copysign(math.pi, t4) - t4, xp.copysign(math.pi, t6) - t6
+            inv_h = 1.0 / xp.maximum(xp.sqrt(w0 * w0 + m20 * m20), WRIST_EPS)
+            ca, sa = -m20 * inv_h, w0 * inv_h
             singular = sin5 < WRIST_EPS
             if xp.any(singular):
-                m21 = sphi * u1 - cphi * oz
-                j4, j6 = _wrist_singular(xp, singular, ref4, sin5, m00, m01, w1, m21, j4, j6)
-                j4f, j6f = _wrist_singular(xp, singular, ref4, -sin5, m00, m01, w1, m21, j4f, j6f)
+                t4 = xp.where(singular, -ref4, t4)
+                ca, sa = xp.where(singular, xp.cos(ref4), ca), xp.where(singular, -xp.sin(ref4), sa)
+            # c = −J6 from Rx(c) = Ry(b)ᵀ Rx(a)ᵀ M, which keeps the pose exact even where a is ill-conditioned.
+            t6 = xp.atan2(sin5 * m01 + m00 * (ca * m21 - sa * w1), ca * w1 + sa * m21)
+            j4, j6 = -t4, -t6
+            j4f, j6f = xp.copysign(math.pi, t4) - t4, xp.copysign(math.pi, t6) - t6
             branches[2 * back + down] = (j1, j2, j3, j4, j5, j6)
             branches[4 + 2 * back + down] = (j1, j2, j3, j4f, -j5, j6f)
     return branches, out_of_reach
-
-
-def _wrist_singular(xp, singular, ref4, sin_b, cos_b, m01, m11, m21, j4, j6):
-    """At J5 ≈ 0 keep J4 = ref4 and solve J6 from Rx(c) = Ry(b)ᵀ Rx(a)ᵀ M, with a = −ref4 and b = −J5."""
-    ca, sa = xp.cos(ref4), xp.sin(ref4)
-    c = xp.atan2(sin_b * m01 + cos_b * (sa * m11 + ca * m21), ca * m11 - sa * m21)
-    return xp.where(singular, ref4, j4), xp.where(singular, -c, j6)
 
 
 class Solution(NamedTuple):
@@ -246,8 +245,8 @@ def _distinct(slots: list[int], branches) -> list[int]:
         b = branches[k]
         for j in (k ^ 1, k ^ 4, k ^ 5):
             c = branches[j]
-            if (j in kept and abs(b[1] - c[1]) < 1e-9 and abs(b[4] - c[4]) < 1e-9
-                    and max(abs(math.remainder(x - y, TWO_PI)) for x, y in zip(b, c)) < 1e-9):
+            if (j in kept and abs(b[1] - c[1]) < DISTINCT_TOL and abs(b[4] - c[4]) < DISTINCT_TOL
+                    and max(abs(math.remainder(x - y, TWO_PI)) for x, y in zip(b, c)) < DISTINCT_TOL):
                 break
         else:
             kept.append(k)
