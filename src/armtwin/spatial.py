@@ -90,12 +90,12 @@ def skew(v: np.ndarray) -> np.ndarray:
 
 
 def cos_sin(angle):
-    """(cos θ, sin θ) from one tangent of the half angle: t = tan(θ/2), cos = (1−t²)/(1+t²), sin = 2t/(1+t²).
+    """(cos θ, sin θ) from one tangent of the half angle t = tan(θ/2): with k = 2/(1+t²),
+    cos θ = k − 1 and sin θ = k t (the Weierstrass substitution).
 
     numpy's float64 tan is vectorised and about 7x cheaper than sin and cos together; the results agree
     with them to a few ulp (absolute).
     """
     t = np.tan(0.5 * np.asarray(angle, dtype=float))
-    t2 = t * t
-    inv = 1.0 / (1.0 + t2)
-    return (1.0 - t2) * inv, 2.0 * t * inv
+    k = 2.0 / (1.0 + t * t)
+    return k - 1.0, k * t

@@ -14,6 +14,8 @@ from armtwin.model.chain import R_FLANGE_FACEPLATE, flange_offset, serial_chain
 from armtwin.model.robot import RobotModel, Tool
 from armtwin.spatial import cos_sin, transform, translation
 
+#: Batch FK works on chunks of this many poses, which keep the temporaries in cache.
+CHUNK = 2048
 LINK_FRAMES = ("base_link", "J1", "J2", "J3", "J4", "J5", "J6", "faceplate")
 
 
@@ -35,44 +37,46 @@ def faceplate(model: RobotModel, J: np.ndarray) -> np.ndarray:
     With φ = q2 − q3 = −J3 the forearm orientation is Rz(J1)·Ry(−J3) and the wrist is Rx(−J4)·Ry(−J5)·Rx(−J6)
     (the URDF's axes); the wrist centre is Rz(J1)·(a1 + c2 sJ2 + c3 cJ3 − a2 sJ3, 0, c2 cJ2 + a2 cJ3 + c3 sJ3).
     """
-    g = model.geometry
-    c, s = cos_sin(J.T)
+    T = np.empty((J.shape[0], 4, 4))
+    for lo in range(0, J.shape[0], CHUNK):
+        _faceplate_chunk(model.geometry, J[lo:lo + CHUNK], T[lo:lo + CHUNK])
+    return T
+
+
+def _faceplate_chunk(g, J: np.ndarray, T: np.ndarray) -> None:
+    """faceplate() on one cache-sized chunk, written into T.
+
+    The flattened transforms are built row by row in a contiguous (16, n) buffer and transposed into T in
+    one copy, which is cheaper than sixteen strided writes.
+    """
+    c, s = cos_sin(np.ascontiguousarray(J.T))
     c1, c2, c3, c4, c5, c6 = c
     s1, s2, s3, s4, s5, s6 = s
-    # Wrist rotation W = Rx(-J4) Ry(-J5) Rx(-J6), row by row.
-    w00, w01, w02 = c5, -s5 * -s6, -s5 * c6
-    w10 = -s4 * -s5
-    w11 = c4 * c6 - (-s4) * c5 * (-s6)
-    w12 = -c4 * (-s6) - (-s4) * c5 * c6
-    w20 = -c4 * -s5
-    w21 = (-s4) * c6 + c4 * c5 * (-s6)
-    w22 = -(-s4) * (-s6) + c4 * c5 * c6
-    # Forearm rotation F = Rz(J1) Ry(-J3): columns (c1 c3, s1 c3, s3), (-s1, c1, 0), (-c1 s3, -s1 s3, c3).
-    f_xx, f_xy, f_xz = c1 * c3, -s1, -c1 * s3
-    f_yx, f_yy, f_yz = s1 * c3, c1, -s1 * s3
-    f_zx, f_zz = s3, c3
-    # Flange rotation = F W.
-    r00 = f_xx * w00 + f_xy * w10 + f_xz * w20
-    r01 = f_xx * w01 + f_xy * w11 + f_xz * w21
-    r02 = f_xx * w02 + f_xy * w12 + f_xz * w22
-    r10 = f_yx * w00 + f_yy * w10 + f_yz * w20
-    r11 = f_yx * w01 + f_yy * w11 + f_yz * w21
-    r12 = f_yx * w02 + f_yy * w12 + f_yz * w22
-    r20 = f_zx * w00 + f_zz * w20
-    r21 = f_zx * w01 + f_zz * w21
-    r22 = f_zx * w02 + f_zz * w22
+    # Wrist W = Rx(-J4) Ry(-J5) Rx(-J6), by columns j: (w0j, w1j, w2j).
+    c5c6, c5s6 = c5 * c6, c5 * s6
+    W = ((c5, s4 * s5, c4 * s5),
+         (s5 * s6, c4 * c6 - s4 * c5s6, -s4 * c6 - c4 * c5s6),
+         (-s5 * c6, c4 * s6 + s4 * c5c6, c4 * c5c6 - s4 * s6))
+    # Flange R = Rz(J1) Ry(-J3) W: with v = cJ3 w0 - sJ3 w2, rows are c1 v - s1 w1, s1 v + c1 w1, sJ3 w0 + cJ3 w2.
+    R = []
+    for w0, w1, w2 in W:
+        v = c3 * w0 - s3 * w2
+        R.append((c1 * v - s1 * w1, s1 * v + c1 * w1, s3 * w0 + c3 * w2))
+    (r00, r10, r20), (r01, r11, r21), (r02, r12, r22) = R
     radial = g.a1 + g.c2 * s2 + g.c3 * c3 - g.a2 * s3
-    T = np.empty((J.shape[0], 4, 4))
     # Faceplate = flange · R_FLANGE_FACEPLATE: x_face = z_flange, y_face = -y_flange, z_face = x_flange.
-    T[:, 0, 0], T[:, 1, 0], T[:, 2, 0] = r02, r12, r22
-    T[:, 0, 1], T[:, 1, 1], T[:, 2, 1] = -r01, -r11, -r21
-    T[:, 0, 2], T[:, 1, 2], T[:, 2, 2] = r00, r10, r20
-    T[:, 0, 3] = c1 * radial + g.c4 * r00
-    T[:, 1, 3] = s1 * radial + g.c4 * r10
-    T[:, 2, 3] = g.c2 * c2 + g.a2 * c3 + g.c3 * s3 + g.c4 * r20
-    T[:, 3, :3] = 0.0
-    T[:, 3, 3] = 1.0
-    return T
+    rows = np.empty((16, J.shape[0]))
+    rows[0], rows[4], rows[8] = r02, r12, r22
+    np.negative(r01, out=rows[1])
+    np.negative(r11, out=rows[5])
+    np.negative(r21, out=rows[9])
+    rows[2], rows[6], rows[10] = r00, r10, r20
+    rows[3] = c1 * radial + g.c4 * r00
+    rows[7] = s1 * radial + g.c4 * r10
+    rows[11] = g.c2 * c2 + g.a2 * c3 + g.c3 * s3 + g.c4 * r20
+    rows[12:15] = 0.0
+    rows[15] = 1.0
+    T.reshape(-1, 16)[:] = rows.T
 
 
 def fk(model: RobotModel, J, tool: Tool | None = None, T_tool: np.ndarray | None = None) -> np.ndarray:

@@ -163,14 +163,17 @@ def faceplate_target(model: RobotModel, T, tool: Tool | None = None, T_tool=None
     return T
 
 
-def ik_branches(model: RobotModel, T_face, ref=None) -> tuple[np.ndarray, np.ndarray]:
+def ik_branches(model: RobotModel, T_face, ref=None, out=None) -> tuple[np.ndarray, np.ndarray]:
     """All eight raw branches of N faceplate poses (N, 4, 4) in WORLD: joints (N, 8, 6) in (−π, π] and
     the out-of-reach distance (N, 8) in m (0 for a reachable branch). `ref` (N, 6) or (6,) gives J1 and J4
-    at the shoulder and wrist singularities (default 0)."""
+    at the shoulder and wrist singularities (default 0). `out`, the joints array of an earlier call with
+    the same N, is reused instead of allocating a new one."""
     T_face = np.asarray(T_face, dtype=float).reshape(-1, 4, 4)
     n = T_face.shape[0]
     ref = np.zeros((n, 6)) if ref is None else np.broadcast_to(np.asarray(ref, dtype=float), (n, 6))
-    joints = np.empty((8, 6, n))
+    joints = np.empty((8, 6, n)) if out is None else out.transpose(1, 2, 0)
+    if joints.shape != (8, 6, n):
+        raise InputError(f"out must be the (N, 8, 6) joints of an earlier call with N = {n}")
     reach = np.empty((2, n))
     g = model.geometry
     for lo in range(0, n, CHUNK):

@@ -1,0 +1,116 @@
+"""IK and FK speed: armtwin's batch and single-call paths against py-opw-kinematics on the same poses.
+
+Run: make bench (installs the peer in .venv-bench), or python benchmarks/ik.py [--json] [--poses N].
+Each figure is the best of several repeats (the least disturbed by other work on the machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from armtwin import load_robot
+from armtwin.conventions import serial_to_pendant
+from armtwin.kinematics import fk, ik, ik_branches
+
+
+def best_time(fn, repeats: int) -> float:
+    """Smallest wall time (s) of `repeats` calls."""
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def peer_robot(model):
+    """py-opw-kinematics with the R-2000iC parameters (ROS-Industrial's OPW yaml), in radians
+    (degrees=False: its default also reads the offsets in degrees). Its joints are serial (q3 = J3 + J2)
+    and its flange is the FANUC faceplate, so it solves the same poses armtwin does."""
+    from py_opw_kinematics import KinematicModel, Robot
+
+    g = model.geometry
+    kinematic = KinematicModel(a1=g.a1, a2=-g.a2, b=0.0, c1=0.0, c2=g.c2, c3=g.c3, c4=g.c4,
+                               offsets=(0.0, 0.0, -np.pi / 2, 0.0, 0.0, np.pi),
+                               flip_axes=(False, False, True, True, True, True))
+    return Robot(kinematic, degrees=False)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--json", action="store_true", help="print one JSON line")
+    parser.add_argument("--poses", type=int, default=1_000_000)
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    model = load_robot()
+    rng = np.random.default_rng(0)
+    J = rng.uniform(model.limits.lower, model.limits.upper, size=(args.poses, 6))
+    T = fk(model, J)
+
+    fk_s = best_time(lambda: fk(model, J), args.repeats)
+    out = ik_branches(model, T)[0]
+    batch_s = best_time(lambda: ik_branches(model, T, out=out), args.repeats)
+
+    single_poses = T[model.limits.within(J)][:2000]
+    single_s = best_time(lambda: [ik(model, t) for t in single_poses], args.repeats) / len(single_poses)
+
+    result = {
+        "poses": args.poses,
+        "batch_ns_per_pose": batch_s / args.poses * 1e9,
+        "single_us": single_s * 1e6,
+        "fk_batch_ns_per_pose": fk_s / args.poses * 1e9,
+    }
+    peer = _peer(model, T, out, args)
+    result.update(peer)
+    if "peer_batch_ns_per_pose" in result:
+        result["batch_speedup_vs_peer"] = result["peer_batch_ns_per_pose"] / result["batch_ns_per_pose"]
+    if args.json:
+        print(json.dumps(result))
+    else:
+        _table(result)
+    return 0
+
+
+def _peer(model, T, ours, args) -> dict:
+    """Time py-opw-kinematics on the same poses: `reach` (all eight raw branches, the same work as
+    ik_branches) and `batch_inverse` (one continuous solution a pose). Also check that every branch it
+    finds is one of armtwin's."""
+    try:
+        robot = peer_robot(model)
+        from scipy.spatial.transform import RigidTransform
+    except ImportError:
+        return {"peer": "py-opw-kinematics not installed (make bench installs it)"}
+    poses = RigidTransform.from_matrix(T)
+    reach_s = best_time(lambda: robot.reach(poses), args.repeats)
+    n_inv = min(len(T), 100_000)
+    inverse_s = best_time(lambda: robot.batch_inverse(RigidTransform.from_matrix(T[:n_inv])), 1)
+    peer_joints = serial_to_pendant(np.asarray(robot.reach(poses).joints))
+    finite = np.isfinite(peer_joints).all(axis=-1)
+    diff = np.abs(np.remainder(peer_joints[:, :, None, :] - ours[:, None, :, :] + np.pi, 2 * np.pi) - np.pi)
+    matched = diff.max(axis=-1).min(axis=-1) < 1e-8
+    return {"peer": "py-opw-kinematics reach (8 branches)",
+            "peer_batch_ns_per_pose": reach_s / len(T) * 1e9,
+            "peer_batch_inverse_ns_per_pose": inverse_s / n_inv * 1e9,
+            "peer_branches_found_by_armtwin": float(matched[finite].mean()),
+            "peer_poses_with_dropped_branches": float((finite.sum(axis=1) < 8).mean())}
+
+
+def _table(result: dict) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title="armtwin IK/FK speed (best of repeats)")
+    table.add_column("measure")
+    table.add_column("value", justify="right")
+    for key, value in result.items():
+        table.add_row(key, f"{value:.1f}" if isinstance(value, float) else str(value))
+    Console().print(table)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
