@@ -92,7 +92,12 @@ def rotation_to_wpr(R: np.ndarray) -> np.ndarray:
     w = np.where(locked, np.arctan2(-np.sign(R[..., 2, 0]) * R[..., 0, 1], R[..., 1, 1]),
                  np.arctan2(R[..., 2, 1], R[..., 2, 2]))
     r = np.where(locked, 0.0, np.arctan2(R[..., 1, 0], R[..., 0, 0]))
-    return np.stack([w, p, r], axis=-1)
+    return np.stack([_half_open(w), p, _half_open(r)], axis=-1)
+
+
+def _half_open(angle):
+    """Angles in (−π, π]: −π (as atan2 gives for −0.0) becomes π, as the pendant shows 180."""
+    return np.where(angle <= -np.pi, angle + 2.0 * np.pi, angle)
 
 
 def xyzwpr_to_pose(xyzwpr_mm_deg) -> np.ndarray:

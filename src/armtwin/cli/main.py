@@ -1,0 +1,210 @@
+"""The armtwin command line. It only orchestrates: parsing, calling the library, printing.
+
+Angles are degrees in FANUC pendant convention and poses are WORLD X Y Z (mm) W P R (deg). Negative numbers
+work as arguments (`armtwin fk 0 -30 10 0 -45 0`); `--` before them is accepted too.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from armtwin.cli import parse
+from armtwin.conventions import pose_to_xyzwpr, rad_to_deg
+from armtwin.errors import ArmtwinError
+from armtwin.kinematics import config_of, fk, ik
+from armtwin.model import builtin_robots, load_robot
+from armtwin.model.robot import JOINT_NAMES, RobotModel
+from armtwin.model.urdf import to_urdf
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help="FANUC R-2000i/210F kinematics, planning and twin.")
+robot_app = typer.Typer(no_args_is_help=True, help="Robot models: list, show, export.")
+app.add_typer(robot_app, name="robot")
+
+NUMBERS = {"ignore_unknown_options": True, "allow_extra_args": False}
+EXIT_INPUT = 2
+
+#: Tables are wider than 80 columns; outside a terminal rich would assume 80 and wrap them.
+out = Console(width=None if sys.stdout.isatty() else 150)
+err = Console(stderr=True, width=None if sys.stderr.isatty() else 150)
+
+RobotOpt = typer.Option(None, "--robot", help="built-in robot name or path to a robot TOML file")
+ToolOpt = typer.Option(None, "--tool", help="tool name from the robot file, or x,y,z,w,p,r (mm, deg) in the faceplate frame")
+JsonOpt = typer.Option(False, "--json", help="print one JSON object (full double precision)")
+
+
+def fails_cleanly(command):
+    """Turn armtwin's errors into one line on stderr and exit code 2."""
+
+    @functools.wraps(command)
+    def wrapper(*args, **kwargs):
+        try:
+            return command(*args, **kwargs)
+        except (ArmtwinError, KeyError, OSError) as exc:
+            message = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+            err.print(f"error: {message}", markup=False, highlight=False, soft_wrap=True)
+            raise typer.Exit(EXIT_INPUT) from None
+
+    return wrapper
+
+
+def _words(values: list[str]) -> list[str]:
+    """Drop a literal '--' separator that reached the arguments."""
+    return [v for v in values if v != "--"]
+
+
+@app.command("fk", context_settings=NUMBERS)
+@fails_cleanly
+def fk_command(
+    joints: list[str] = typer.Argument(..., help="J1 J2 J3 J4 J5 J6 in degrees (pendant convention)"),
+    robot: Optional[str] = RobotOpt,
+    tool: Optional[str] = ToolOpt,
+    as_json: bool = JsonOpt,
+):
+    """Forward kinematics: the TCP pose (the faceplate when no tool is given) and its CONFIG."""
+    model = load_robot(robot)
+    J = parse.joints_deg(_words(joints))
+    T = fk(model, J, parse.tool(model, tool))
+    x, y, z, w, p, r = pose_to_xyzwpr(T).tolist()
+    config = str(config_of(model.geometry, J))
+    if as_json:
+        print(json.dumps({"x": x, "y": y, "z": z, "w": w, "p": p, "r": r, "config": config}))
+        return
+    table = Table(title=f"{model.title}: {'TCP' if tool else 'faceplate'} in WORLD")
+    for name in ("X mm", "Y mm", "Z mm", "W deg", "P deg", "R deg", "CONFIG"):
+        table.add_column(name, justify="right", no_wrap=True)
+    table.add_row(*(f"{v:.3f}" for v in (x, y, z, w, p, r)), config)
+    out.print(table)
+
+
+@app.command("ik", context_settings=NUMBERS)
+@fails_cleanly
+def ik_command(
+    pose: list[str] = typer.Argument(..., help="X Y Z (mm) W P R (deg) in WORLD"),
+    robot: Optional[str] = RobotOpt,
+    tool: Optional[str] = ToolOpt,
+    config: Optional[str] = typer.Option(None, "--config", help="keep only this CONFIG, e.g. 'N U T, 0, 0, 0' or 'NUT'"),
+    near: Optional[str] = typer.Option(None, "--near", help="current joints J1,..,J6 (deg): costs are measured from them"),
+    cost: str = typer.Option("distance", "--cost", help="distance (thesis eq. 4.37) or time (datasheet speeds)"),
+    as_json: bool = JsonOpt,
+):
+    """Inverse kinematics: every solution inside the joint limits, best first."""
+    model = load_robot(robot)
+    T = parse.pose_mm_deg(_words(pose))
+    near_J = None if near is None else parse.joints_deg(near, "--near")
+    solutions = ik(model, T, parse.tool(model, tool), near=near_J, config=config, cost=cost)
+    rows = [(rad_to_deg(s.joints).tolist(), str(s.config), s.cost) for s in solutions]
+    if as_json:
+        print(json.dumps({"solutions": [{"joints": j, "config": c, "cost": k} for j, c, k in rows]}))
+        return
+    unit = "rad" if cost == "distance" else "s"
+    table = Table(title=f"{model.title}: {len(rows)} solutions inside the limits (cost in {unit}, by {cost})")
+    for name in JOINT_NAMES:
+        table.add_column(f"{name} deg", justify="right")
+    table.add_column("CONFIG", no_wrap=True)
+    table.add_column("cost", justify="right")
+    for joints_deg, cfg, k in rows:
+        table.add_row(*(f"{v:.3f}" for v in joints_deg), cfg, f"{k:.4f}")
+    out.print(table)
+
+
+@robot_app.command("list")
+def robot_list():
+    """The built-in robots."""
+    for name in builtin_robots():
+        out.print(f"{name}\t{load_robot(name).title}")
+
+
+@robot_app.command("show")
+@fails_cleanly
+def robot_show(robot: Optional[str] = typer.Argument(None, help="built-in robot name or path (default r2000ic_210f)")):
+    """Print a robot model: geometry, limits, speeds, standard poses, tools and inertials."""
+    model = load_robot(robot)
+    out.print(f"[bold]{model.title}[/bold] ({model.name}, from {model.source})")
+    out.print(_geometry_table(model))
+    out.print(_limits_table(model))
+    for c in model.limits.coupled:
+        out.print(f"coupled limit '{c.name}': {np.degrees(c.lower):.1f} <= "
+                  f"{' + '.join(f'{k:g}*{n}' for k, n in zip(c.coefficients, JOINT_NAMES) if k)} "
+                  f"<= {np.degrees(c.upper):.1f} deg ({c.source})", highlight=False)
+    out.print(_poses_table(model))
+    for name, t in model.tools.items():
+        xyzwpr = ", ".join(f"{v:g}" for v in np.round(pose_to_xyzwpr(t.T_flange_tcp), 3) + 0.0)
+        out.print(f"tool '{name}': UT ({xyzwpr}) mm/deg, {t.mass:g} kg, CoM {np.round(t.com * 1000, 1).tolist()} mm"
+                  f" - {t.description}", highlight=False)
+    if model.inertials:
+        total = sum(link.mass for link in model.inertials)
+        out.print(f"link inertials: {', '.join(f'{l.name} {l.mass:g} kg' for l in model.inertials)} "
+                  f"(total {total:.1f} kg)", highlight=False)
+
+
+@robot_app.command("urdf")
+@fails_cleanly
+def robot_urdf(
+    robot: Optional[str] = typer.Argument(None, help="built-in robot name or path"),
+    tool: Optional[str] = ToolOpt,
+    output: Optional[Path] = typer.Option(None, "-o", "--output", help="write to this file instead of stdout"),
+):
+    """Export the model as URDF (serial joints J1..J6, q3 = J3 + J2), loadable by pinocchio and ROS."""
+    model = load_robot(robot)
+    text = to_urdf(model, parse.tool(model, tool))
+    if output is None:
+        sys.stdout.write(text)
+    else:
+        output.write_text(text)
+        err.print(f"wrote {output}")
+
+
+@app.command("demo")
+@fails_cleanly
+def demo_command(
+    output: Path = typer.Option(Path("out"), "--out", help="folder for the PNG figures"),
+    robot: Optional[str] = RobotOpt,
+):
+    """A walkthrough of the thesis's chapter 4 on the embedded model: FK, IK, Jacobian and figures."""
+    from armtwin.cli.demo import run_demo
+
+    run_demo(load_robot(robot), output, out)
+
+
+def _geometry_table(model: RobotModel) -> Table:
+    g = model.geometry
+    table = Table(title="geometry (m)")
+    for name in ("J2 height", "a1 shoulder", "c2 upper arm", "a2 elbow", "c3 forearm", "c4 wrist-faceplate"):
+        table.add_column(name, justify="right")
+    table.add_row(*(f"{v:.3f}" for v in (g.world_height, g.a1, g.c2, g.a2, g.c3, g.c4)))
+    return table
+
+
+def _limits_table(model: RobotModel) -> Table:
+    lim = model.limits
+    table = Table(title="limits (pendant joints)")
+    for name in ("", *JOINT_NAMES):
+        table.add_column(name, justify="right")
+    table.add_row("lower deg", *(f"{v:.1f}" for v in np.degrees(lim.lower)))
+    table.add_row("upper deg", *(f"{v:.1f}" for v in np.degrees(lim.upper)))
+    table.add_row("speed deg/s", *(f"{v:.1f}" for v in np.degrees(lim.speed)))
+    return table
+
+
+def _poses_table(model: RobotModel) -> Table:
+    table = Table(title="standard poses (deg) and their faceplate (mm, deg)")
+    for name in ("pose", *JOINT_NAMES, "X", "Y", "Z", "W", "P", "R", "CONFIG", "in limits"):
+        table.add_column(name, justify="right")
+    for name, J in model.poses.items():
+        xyzwpr = pose_to_xyzwpr(fk(model, J))
+        table.add_row(name, *(f"{v:.1f}" for v in np.degrees(J)), *(f"{v:.1f}" for v in xyzwpr),
+                      str(config_of(model.geometry, J)), "yes" if model.limits.within(J) else "NO")
+    return table
+
+
+def main():
+    app()
