@@ -1,0 +1,114 @@
+"""The pendant-style CLI, run as a user runs it: a subprocess, degrees and millimetres, exit codes."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+ARMTWIN = [sys.executable, "-m", "armtwin"]
+
+
+def run(*args: str):
+    return subprocess.run([*ARMTWIN, *args], capture_output=True, text=True, timeout=120)
+
+
+def test_fk_json_at_zero_is_the_published_faceplate():
+    result = run("fk", "--json", "--", "0", "0", "0", "0", "0", "0")
+    assert result.returncode == 0, result.stderr
+    pose = json.loads(result.stdout)
+    assert set(pose) == {"x", "y", "z", "w", "p", "r", "config"}
+    assert np.allclose([pose[k] for k in "xyzwpr"], [1807, 0, 1300, 180, -90, 0], atol=1e-9)
+    assert pose["config"] == "F U T, 0, 0, 0"
+
+
+def test_fk_takes_negative_numbers_without_a_separator():
+    result = run("fk", "--json", "30", "20", "-10", "45", "-30", "60")
+    assert result.returncode == 0, result.stderr
+    pose = json.loads(result.stdout)
+    assert pose["x"] == pytest.approx(1899.49695, abs=1e-4) and pose["config"] == "N U T, 0, 0, 0"
+    assert repr(pose["x"]) != f"{pose['x']:.3f}"  # full double precision, not rounded text
+
+
+def test_fk_with_the_gripper_and_an_explicit_tool():
+    named = json.loads(run("fk", "--json", "--tool", "gripper", "0", "0", "0", "0", "0", "0").stdout)
+    explicit = json.loads(run("fk", "--json", "--tool", "0,0,658,0,0,0", "0", "0", "0", "0", "0", "0").stdout)
+    assert named["x"] == pytest.approx(2465.0) and explicit["x"] == pytest.approx(named["x"])
+
+
+def test_ik_json_lists_every_solution_and_round_trips():
+    result = run("ik", "--json", "--tool", "0,0,55,0,0,0", "--", "1500", "0", "360", "135", "-45", "0")
+    assert result.returncode == 0, result.stderr
+    solutions = json.loads(result.stdout)["solutions"]
+    configs = [s["config"] for s in solutions]
+    assert "N U T, 0, 0, 0" in configs and "F U T, 0, 0, 0" in configs
+    nut = solutions[configs.index("N U T, 0, 0, 0")]["joints"]
+    assert np.allclose(nut, [7.962, -5.284, -36.250, 77.661, -51.975, -79.273], atol=2e-3)
+    fk_back = json.loads(run("fk", "--json", "--tool", "0,0,55,0,0,0", "--", *map(repr, nut)).stdout)
+    assert np.allclose([fk_back[k] for k in "xyzwpr"], [1500, 0, 360, 135, -45, 0], atol=1e-6)
+
+
+def test_ik_config_and_near_choose():
+    pose = ("1500", "0", "360", "135", "-45", "0")
+    result = run("ik", "--json", "--tool", "0,0,55,0,0,0", "--config", "F U T, 0, 0, 0", "--", *pose)
+    solutions = json.loads(result.stdout)["solutions"]
+    assert [s["config"] for s in solutions] == ["F U T, 0, 0, 0"]
+    result = run("ik", "--json", "--tool", "0,0,55,0,0,0", "--near", "8,-5,-36,-100,50,100", "--", *pose)
+    assert json.loads(result.stdout)["solutions"][0]["config"] == "F U T, 0, 0, 0"
+
+
+def test_ik_table_for_people():
+    result = run("ik", "1807", "0", "1300", "180", "-90", "0")
+    assert result.returncode == 0 and "CONFIG" in result.stdout and "F U T, 0, 0, 0" in result.stdout
+
+
+def test_unreachable_pose_exits_2_with_one_line():
+    result = run("ik", "5000", "0", "0", "0", "0", "0")
+    assert result.returncode == 2
+    assert result.stdout == ""
+    assert result.stderr.count("\n") == 1 and "out of reach by" in result.stderr and "mm" in result.stderr
+
+
+@pytest.mark.parametrize("args, message", [
+    (("fk", "1", "2", "3"), "needs 6 numbers"),
+    (("fk", "1", "2", "3", "4", "5", "x"), "J6 = 'x' is not a number"),
+    (("fk", "1", "2", "3", "4", "5", "nan"), "not finite"),
+    (("fk", "--robot", "/no/such.toml", "0", "0", "0", "0", "0", "0"), "no such robot file"),
+    (("fk", "--tool", "laser", "0", "0", "0", "0", "0", "0"), "not a tool"),
+    (("ik", "--config", "XYZ", "1807", "0", "1300", "180", "-90", "0"), "CONFIG 'XYZ' not understood"),
+    (("ik", "--cost", "fast", "1807", "0", "1300", "180", "-90", "0"), "cost must be"),
+])
+def test_bad_input_is_one_clear_line(args, message):
+    result = run(*args)
+    assert result.returncode == 2
+    assert message in result.stderr and "Traceback" not in result.stderr
+
+
+def test_user_robot_file(tmp_path):
+    from importlib import resources
+
+    text = (resources.files("armtwin") / "robots" / "r2000ib_210f.toml").read_text()
+    path = tmp_path / "shop_floor.toml"
+    path.write_text(text)
+    pose = json.loads(run("fk", "--json", "--robot", str(path), "0", "0", "0", "0", "0", "0").stdout)
+    assert pose["x"] == pytest.approx(1827.0)
+    path.write_text(text.replace("speed_deg_s = [95.0, 90.0, 95.0, 120.0, 120.0, 190.0]", "speed_deg_s = [95.0]"))
+    result = run("robot", "show", str(path))
+    assert result.returncode == 2 and "limits.speed_deg_s: expected 6 numbers, got 1" in result.stderr
+
+
+def test_robot_show_and_urdf(tmp_path):
+    shown = run("robot", "show")
+    assert shown.returncode == 0 and "J2/J3 interference" in shown.stdout and "qn" in shown.stdout
+    target = tmp_path / "arm.urdf"
+    assert run("robot", "urdf", "r2000ib_210f", "-o", str(target)).returncode == 0
+    assert "<robot name=\"r2000ib_210f\">" in target.read_text()
+
+
+def test_demo_writes_its_figures(tmp_path):
+    result = run("demo", "--out", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    for name in ("standard_poses.png", "ik_branches.png", "workspace_slice.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "100.0% of poses" in result.stdout
