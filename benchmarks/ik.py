@@ -14,8 +14,8 @@ import time
 import numpy as np
 
 from armtwin import load_robot
-from armtwin.conventions import serial_to_pendant
-from armtwin.kinematics import fk, ik, ik_branches
+from armtwin.conventions import pendant_to_serial, serial_to_pendant
+from armtwin.kinematics import faceplate, fk, ik, ik_branches
 
 
 def best_time(fn, repeats: int) -> float:
@@ -52,23 +52,29 @@ def main() -> int:
     J = rng.uniform(model.limits.lower, model.limits.upper, size=(args.poses, 6))
     T = fk(model, J)
 
-    fk_s = best_time(lambda: fk(model, J), args.repeats)
+    fk_out = np.empty_like(T)
+    fk_s = best_time(lambda: faceplate(model, J, out=fk_out), args.repeats)
+    fk_alloc_s = best_time(lambda: fk(model, J), args.repeats)
     out = ik_branches(model, T)[0]
     batch_s = best_time(lambda: ik_branches(model, T, out=out), args.repeats)
 
     single_poses = T[model.limits.within(J)][:2000]
-    single_s = best_time(lambda: [ik(model, t) for t in single_poses], args.repeats) / len(single_poses)
+    single_s = best_time(lambda: [ik_branches(model, t) for t in single_poses], args.repeats) / len(single_poses)
+    full_s = best_time(lambda: [ik(model, t) for t in single_poses], args.repeats) / len(single_poses)
 
     result = {
         "poses": args.poses,
         "batch_ns_per_pose": batch_s / args.poses * 1e9,
         "single_us": single_s * 1e6,
+        "single_all_solutions_us": full_s * 1e6,
         "fk_batch_ns_per_pose": fk_s / args.poses * 1e9,
+        "fk_batch_allocating_ns_per_pose": fk_alloc_s / args.poses * 1e9,
     }
-    peer = _peer(model, T, out, args)
-    result.update(peer)
+    result.update(_peer(model, J, T, out, single_poses, args))
     if "peer_batch_ns_per_pose" in result:
         result["batch_speedup_vs_peer"] = result["peer_batch_ns_per_pose"] / result["batch_ns_per_pose"]
+        result["single_speedup_vs_peer"] = result["peer_single_us"] / result["single_us"]
+        result["fk_speedup_vs_peer"] = result["peer_fk_batch_ns_per_pose"] / result["fk_batch_ns_per_pose"]
     if args.json:
         print(json.dumps(result))
     else:
@@ -76,35 +82,40 @@ def main() -> int:
     return 0
 
 
-def _peer(model, T, ours, args) -> dict:
+def _peer(model, J, T, ours, single_poses, args) -> dict:
     """Time py-opw-kinematics on the same poses: `reach` (all eight raw branches, the same work as
-    ik_branches) and `batch_inverse` (one continuous solution a pose). Also check that every branch it
-    finds is one of armtwin's."""
+    ik_branches), `batch_inverse` (one continuous solution a pose), `inverse` one pose a call, and
+    `batch_forward`. Also check that every branch it finds is one of armtwin's."""
     try:
         robot = peer_robot(model)
         from scipy.spatial.transform import RigidTransform
     except ImportError:
         return {"peer": "py-opw-kinematics not installed (make bench installs it)"}
     poses = RigidTransform.from_matrix(T)
-    reach_s = best_time(lambda: robot.reach(poses), args.repeats)
+    reach_s = best_time(lambda: robot.reach(poses), max(1, args.repeats // 2))
     n_inv = min(len(T), 100_000)
     inverse_s = best_time(lambda: robot.batch_inverse(RigidTransform.from_matrix(T[:n_inv])), 1)
+    singles = [RigidTransform.from_matrix(t) for t in single_poses]
+    single_s = best_time(lambda: [robot.inverse(p) for p in singles], args.repeats) / len(singles)
+    q = pendant_to_serial(J)
+    fk_s = best_time(lambda: robot.batch_forward(q), max(1, args.repeats // 2))
     peer_joints = serial_to_pendant(np.asarray(robot.reach(poses).joints))
     finite = np.isfinite(peer_joints).all(axis=-1)
     diff = np.abs(np.remainder(peer_joints[:, :, None, :] - ours[:, None, :, :] + np.pi, 2 * np.pi) - np.pi)
     matched = diff.max(axis=-1).min(axis=-1) < 1e-8
-    return {"peer": "py-opw-kinematics reach (8 branches)",
+    return {"peer": "py-opw-kinematics 1.3 (reach, inverse, batch_forward)",
             "peer_batch_ns_per_pose": reach_s / len(T) * 1e9,
             "peer_batch_inverse_ns_per_pose": inverse_s / n_inv * 1e9,
-            "peer_branches_found_by_armtwin": float(matched[finite].mean()),
-            "peer_poses_with_dropped_branches": float((finite.sum(axis=1) < 8).mean())}
+            "peer_single_us": single_s * 1e6,
+            "peer_fk_batch_ns_per_pose": fk_s / len(T) * 1e9,
+            "peer_branches_found_by_armtwin": float(matched[finite].mean())}
 
 
 def _table(result: dict) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    table = Table(title="armtwin IK/FK speed (best of repeats)")
+    table = Table(title="armtwin IK/FK speed against py-opw-kinematics, same poses, same run (best of repeats)")
     table.add_column("measure")
     table.add_column("value", justify="right")
     for key, value in result.items():

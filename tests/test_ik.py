@@ -106,7 +106,17 @@ def test_shoulder_singularity_keeps_j1_at_the_reference(ic):
     # with the wrist centre on the J1 axis, J1 is free: keep the reference J1
     branches, reach = ik_branches(ic, fk(ic, J), ref=J)
     assert np.isfinite(branches).all() and (reach <= 1e-9).all()
-    assert np.isclose(branches[0, :, 0], 0.4).sum() >= 2
+    assert np.isclose(branches[:, 0], 0.4).sum() >= 2
+
+
+def test_single_pose_branches_match_the_batch(ic, rng):
+    J = random_joints(ic, 200, rng)
+    T = fk(ic, J)
+    batch, reach = ik_branches(ic, T, ref=J)
+    for i in range(len(J)):
+        single, single_reach = ik_branches(ic, T[i], ref=J[i])
+        assert single.shape == (8, 6) and np.allclose(single, batch[i], atol=1e-12)
+        assert np.allclose(single_reach, reach[i])
 
 
 def test_single_call_returns_every_solution_in_limits(ic, rng):

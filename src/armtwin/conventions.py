@@ -3,7 +3,7 @@
 - Units: SI inside (m, rad). Millimetres and degrees only through the named conversions below.
 - Joints: the public API speaks FANUC pendant joints J, where J3 is the forearm angle from horizontal.
   The serial (URDF) joints are q with q3 = J3 + J2; the thesis's DH angles are θ
-  (thesis table 4.2; mapping cross-checked against FANUC's URDF, see docs/conventions.md).
+  (thesis table 4.2; the mapping is checked against FANUC's URDF in tests/test_fk.py).
   The helpers here are the only code that knows about the J2/J3 coupling.
 - Poses: FANUC WORLD frame, orientation as WPR with R = Rz(R)·Ry(P)·Rx(W) (fixed axes X, Y, Z).
 """

@@ -66,14 +66,15 @@ def turn_number(xp, angle):
     return xp.ceil((angle - math.pi) / (2.0 * math.pi) - 1e-12)
 
 
+def flags(J5, cos_elbow, radial):
+    """(flip, up, front) from J5, cos(q3 + β) and the wrist centre's signed distance from the J1 axis."""
+    return J5 >= -BOUNDARY_EPS, cos_elbow > -ELBOW_EPS, radial > -BOUNDARY_EPS
+
+
 def labels(xp, g: Geometry, J1, J2, J3, J4, J5, J6):
     """(flip, up, front, t1, t4, t6) of pendant joints, for floats (xp=SCALAR) or arrays (xp=VECTOR)."""
-    return (
-        J5 >= -BOUNDARY_EPS,
-        xp.cos(J3 + J2 + g.elbow_angle) > -ELBOW_EPS,
-        wrist_radial(xp, g, J2, J3) > -BOUNDARY_EPS,
-        turn_number(xp, J1), turn_number(xp, J4), turn_number(xp, J6),
-    )
+    return (*flags(J5, xp.cos(J3 + J2 + g.elbow_angle), wrist_radial(xp, g, J2, J3)),
+            turn_number(xp, J1), turn_number(xp, J4), turn_number(xp, J6))
 
 
 def config_of(g: Geometry, J) -> Config:

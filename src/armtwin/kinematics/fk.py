@@ -31,13 +31,14 @@ def as_joint_batch(J) -> tuple[np.ndarray, bool]:
     return J, single
 
 
-def faceplate(model: RobotModel, J: np.ndarray) -> np.ndarray:
+def faceplate(model: RobotModel, J: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Faceplate poses (N, 4, 4) in the robot's WORLD frame, closed form, for pendant joints (N, 6).
 
     With φ = q2 − q3 = −J3 the forearm orientation is Rz(J1)·Ry(−J3) and the wrist is Rx(−J4)·Ry(−J5)·Rx(−J6)
     (the URDF's axes); the wrist centre is Rz(J1)·(a1 + c2 sJ2 + c3 cJ3 − a2 sJ3, 0, c2 cJ2 + a2 cJ3 + c3 sJ3).
+    `out`, an (N, 4, 4) array, receives the result instead of a new one.
     """
-    T = np.empty((J.shape[0], 4, 4))
+    T = np.empty((J.shape[0], 4, 4)) if out is None else out
     for lo in range(0, J.shape[0], CHUNK):
         _faceplate_chunk(model.geometry, J[lo:lo + CHUNK], T[lo:lo + CHUNK])
     return T
@@ -52,28 +53,24 @@ def _faceplate_chunk(g, J: np.ndarray, T: np.ndarray) -> None:
     c, s = cos_sin(np.ascontiguousarray(J.T))
     c1, c2, c3, c4, c5, c6 = c
     s1, s2, s3, s4, s5, s6 = s
-    # Wrist W = Rx(-J4) Ry(-J5) Rx(-J6), by columns j: (w0j, w1j, w2j).
-    c5c6, c5s6 = c5 * c6, c5 * s6
-    W = ((c5, s4 * s5, c4 * s5),
-         (s5 * s6, c4 * c6 - s4 * c5s6, -s4 * c6 - c4 * c5s6),
-         (-s5 * c6, c4 * s6 + s4 * c5c6, c4 * c5c6 - s4 * s6))
-    # Flange R = Rz(J1) Ry(-J3) W: with v = cJ3 w0 - sJ3 w2, rows are c1 v - s1 w1, s1 v + c1 w1, sJ3 w0 + cJ3 w2.
-    R = []
-    for w0, w1, w2 in W:
-        v = c3 * w0 - s3 * w2
-        R.append((c1 * v - s1 * w1, s1 * v + c1 * w1, s3 * w0 + c3 * w2))
-    (r00, r10, r20), (r01, r11, r21), (r02, r12, r22) = R
-    radial = g.a1 + g.c2 * s2 + g.c3 * c3 - g.a2 * s3
-    # Faceplate = flange · R_FLANGE_FACEPLATE: x_face = z_flange, y_face = -y_flange, z_face = x_flange.
+    # Columns of the wrist W = Rx(-J4) Ry(-J5) Rx(-J6) in faceplate order (faceplate = flange ·
+    # R_FLANGE_FACEPLATE: x_face = z_flange, y_face = -y_flange, z_face = x_flange).
+    c5c6, c5s6, ns5 = c5 * c6, c5 * s6, -s5
+    columns = ((ns5 * c6, c4 * s6 + s4 * c5c6, c4 * c5c6 - s4 * s6),
+               (ns5 * s6, s4 * c5s6 - c4 * c6, s4 * c6 + c4 * c5s6),
+               (c5, s4 * s5, c4 * s5))
+    # Rotate each by the forearm Rz(J1) Ry(-J3): with v = cJ3 w0 - sJ3 w2 the rows are
+    # c1 v - s1 w1, s1 v + c1 w1 and sJ3 w0 + cJ3 w2.
     rows = np.empty((16, J.shape[0]))
-    rows[0], rows[4], rows[8] = r02, r12, r22
-    np.negative(r01, out=rows[1])
-    np.negative(r11, out=rows[5])
-    np.negative(r21, out=rows[9])
-    rows[2], rows[6], rows[10] = r00, r10, r20
-    rows[3] = c1 * radial + g.c4 * r00
-    rows[7] = s1 * radial + g.c4 * r10
-    rows[11] = g.c2 * c2 + g.a2 * c3 + g.c3 * s3 + g.c4 * r20
+    for k, (w0, w1, w2) in enumerate(columns):
+        v = c3 * w0 - s3 * w2
+        np.subtract(c1 * v, s1 * w1, out=rows[k])
+        np.add(s1 * v, c1 * w1, out=rows[4 + k])
+        np.add(s3 * w0, c3 * w2, out=rows[8 + k])
+    radial = g.a1 + g.c2 * s2 + g.c3 * c3 - g.a2 * s3
+    np.add(c1 * radial, g.c4 * rows[2], out=rows[3])
+    np.add(s1 * radial, g.c4 * rows[6], out=rows[7])
+    np.add(g.c2 * c2 + g.a2 * c3 + g.c3 * s3, g.c4 * rows[10], out=rows[11])
     rows[12:15] = 0.0
     rows[15] = 1.0
     T.reshape(-1, 16)[:] = rows.T

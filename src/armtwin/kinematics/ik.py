@@ -13,7 +13,6 @@ arm plane relative to J2; γ = q3 + β is the elbow angle with sin γ = K.
 
 from __future__ import annotations
 
-import itertools
 import math
 from typing import NamedTuple
 
@@ -21,7 +20,8 @@ import numpy as np
 
 from armtwin.errors import InputError, NoSolutionInLimits, Unreachable
 from armtwin.kinematics._xp import SCALAR, VECTOR
-from armtwin.kinematics.config import TURN_JOINTS, Config, config_of, configs_of, labels
+from armtwin.kinematics.config import TURN_JOINTS, Config, config_of, configs_of
+from armtwin.kinematics.config import flags as config_flags
 from armtwin.model.robot import Geometry, RobotModel, Tool
 from armtwin.spatial import inverse
 
@@ -33,6 +33,8 @@ SHOULDER_EPS = 1e-9
 #: Batch IK works on chunks of this many poses, which keep the temporaries in cache.
 CHUNK = 4096
 TWO_PI = 2.0 * math.pi
+#: The shoulder side (0 front, 1 back) of each slot.
+SLOT_SIDE = np.array([0, 0, 1, 1, 0, 0, 1, 1])
 #: Branches closer than this (rad, every joint) are one solution (the elbow pair is √ε-conditioned).
 DISTINCT_TOL = 1e-7
 
@@ -40,40 +42,43 @@ DISTINCT_TOL = 1e-7
 def _branches(xp, g: Geometry, n, o, a, p, ref1, ref4):
     """Eight IK branches of faceplate poses given as columns n, o, a (x, y, z axes) and position p.
 
-    Written once for floats (xp=SCALAR) and arrays (xp=VECTOR). Returns (branches, out_of_reach) where
-    branches[k] = (J1..J6) for slot k and out_of_reach[side] is the distance (m) outside the workspace.
+    Written once for floats (xp=SCALAR) and arrays (xp=VECTOR). Returns (branches, out_of_reach, shape):
+    branches[k] = (J1..J6) for slot k, out_of_reach[side] the distance (m) outside the workspace, and
+    shape[k] = (cos(q3 + β), signed wrist-centre radius) from which config.flags labels the slot.
     """
+    sqrt, atan2, maximum, where, copysign = xp.sqrt, xp.atan2, xp.maximum, xp.where, xp.copysign
     nx, ny, nz = n
     ox, oy, oz = o
     ax, ay, az = a
     # Wrist centre: the faceplate origin moved back c4 along the approach axis a.
     cx, cy, cz = p[0] - g.c4 * ax, p[1] - g.c4 * ay, p[2] - g.c4 * az
-    rho = xp.sqrt(cx * cx + cy * cy)
-    rho_safe = xp.maximum(rho, SHOULDER_EPS)
-    c1f, s1f, j1f = cx / rho_safe, cy / rho_safe, xp.atan2(cy, cx)
+    rho = sqrt(cx * cx + cy * cy)
+    rho_safe = maximum(rho, SHOULDER_EPS)
+    c1f, s1f, j1f = cx / rho_safe, cy / rho_safe, atan2(cy, cx)
     on_axis = rho < SHOULDER_EPS
     if xp.any(on_axis):
-        c1f = xp.where(on_axis, xp.cos(ref1), c1f)
-        s1f = xp.where(on_axis, xp.sin(ref1), s1f)
-        j1f = xp.where(on_axis, ref1, j1f)
+        c1f = where(on_axis, xp.cos(ref1), c1f)
+        s1f = where(on_axis, xp.sin(ref1), s1f)
+        j1f = where(on_axis, ref1, j1f)
     L = g.forearm_length
     cb, sb = math.cos(g.elbow_angle), math.sin(g.elbow_angle)
     c2c2_LL, two_c2L, reach_max, reach_min = g.c2 * g.c2 + L * L, 2.0 * g.c2 * L, g.c2 + L, abs(g.c2 - L)
     branches = [None] * 8
+    shape = [None] * 8
     out_of_reach = []
     for back in (0, 1):
         if back:
             c1, s1, x = -c1f, -s1f, -rho - g.a1
-            j1 = j1f - xp.copysign(math.pi, j1f)
+            j1 = j1f - copysign(math.pi, j1f)
         else:
             c1, s1, x, j1 = c1f, s1f, rho - g.a1, j1f
         z = cz
         d2 = x * x + z * z
-        d = xp.sqrt(d2)
-        out_of_reach.append(xp.maximum(xp.maximum(d - reach_max, reach_min - d), 0.0))
-        K = xp.minimum(xp.maximum((d2 - c2c2_LL) / two_c2L, -1.0), 1.0)
-        cos_g_up = xp.sqrt(1.0 - K * K)
-        inv_d2 = 1.0 / xp.maximum(d2, 1e-300)
+        d = sqrt(d2)
+        out_of_reach.append(maximum(maximum(d - reach_max, reach_min - d), 0.0))
+        K = xp.minimum(maximum((d2 - c2c2_LL) / two_c2L, -1.0), 1.0)
+        cos_g_up = sqrt(1.0 - K * K)
+        inv_d2 = 1.0 / maximum(d2, 1e-300)
         A = g.c2 + L * K
         # Rows of the flange rotation seen from the shoulder plane (flange x = a, y = -o, z = n).
         u0, u1, u2 = c1 * ax + s1 * ay, -(c1 * ox + s1 * oy), c1 * nx + s1 * ny
@@ -82,35 +87,36 @@ def _branches(xp, g: Geometry, n, o, a, p, ref1, ref4):
             cos_g = -cos_g_up if down else cos_g_up
             B = L * cos_g
             y2, x2 = A * x - B * z, B * x + A * z
-            j2 = xp.atan2(y2, x2)
+            j2 = atan2(y2, x2)
             sq2, cq2 = y2 * inv_d2, x2 * inv_d2
             # φ = q2 − q3 = q2 − γ + β = −J3 (the forearm angle below horizontal), with sin γ = K.
             c_d, s_d = cq2 * cos_g + sq2 * K, sq2 * cos_g - cq2 * K
             cphi, sphi = c_d * cb - s_d * sb, s_d * cb + c_d * sb
-            j3 = xp.atan2(-sphi, cphi)
+            j3 = atan2(-sphi, cphi)
             # M = (Rz(J1) Ry(φ))ᵀ · R_flange = Rx(−J4) Ry(−J5) Rx(−J6).
             m00 = cphi * u0 - sphi * az
             m01 = cphi * u1 + sphi * oz
             m02 = cphi * u2 - sphi * nz
             m20 = sphi * u0 + cphi * az
             m21 = sphi * u1 - cphi * oz
-            sin5 = xp.sqrt(m01 * m01 + m02 * m02)
-            j5 = -xp.atan2(sin5, m00)
+            sin5 = sqrt(m01 * m01 + m02 * m02)
+            j5 = -atan2(sin5, m00)
             # a = −J4 from M10 = sin a sin b and M20 = −cos a sin b; at J5 ≈ 0, a = −ref4.
-            t4 = xp.atan2(w0, -m20)
-            inv_h = 1.0 / xp.maximum(xp.sqrt(w0 * w0 + m20 * m20), WRIST_EPS)
+            t4 = atan2(w0, -m20)
+            inv_h = 1.0 / maximum(sqrt(w0 * w0 + m20 * m20), WRIST_EPS)
             ca, sa = -m20 * inv_h, w0 * inv_h
             singular = sin5 < WRIST_EPS
             if xp.any(singular):
-                t4 = xp.where(singular, -ref4, t4)
-                ca, sa = xp.where(singular, xp.cos(ref4), ca), xp.where(singular, -xp.sin(ref4), sa)
+                t4 = where(singular, -ref4, t4)
+                ca, sa = where(singular, xp.cos(ref4), ca), where(singular, -xp.sin(ref4), sa)
             # c = −J6 from Rx(c) = Ry(b)ᵀ Rx(a)ᵀ M, which keeps the pose exact even where a is ill-conditioned.
-            t6 = xp.atan2(sin5 * m01 + m00 * (ca * m21 - sa * w1), ca * w1 + sa * m21)
+            t6 = atan2(sin5 * m01 + m00 * (ca * m21 - sa * w1), ca * w1 + sa * m21)
             j4, j6 = -t4, -t6
-            j4f, j6f = xp.copysign(math.pi, t4) - t4, xp.copysign(math.pi, t6) - t6
+            j4f, j6f = copysign(math.pi, t4) - t4, copysign(math.pi, t6) - t6
             branches[2 * back + down] = (j1, j2, j3, j4, j5, j6)
             branches[4 + 2 * back + down] = (j1, j2, j3, j4f, -j5, j6f)
-    return branches, out_of_reach
+            shape[2 * back + down] = shape[4 + 2 * back + down] = (cos_g, -rho if back else rho)
+    return branches, out_of_reach, shape
 
 
 class Solution(NamedTuple):
@@ -167,8 +173,13 @@ def ik_branches(model: RobotModel, T_face, ref=None, out=None) -> tuple[np.ndarr
     """All eight raw branches of N faceplate poses (N, 4, 4) in WORLD: joints (N, 8, 6) in (−π, π] and
     the out-of-reach distance (N, 8) in m (0 for a reachable branch). `ref` (N, 6) or (6,) gives J1 and J4
     at the shoulder and wrist singularities (default 0). `out`, the joints array of an earlier call with
-    the same N, is reused instead of allocating a new one."""
-    T_face = np.asarray(T_face, dtype=float).reshape(-1, 4, 4)
+    the same N, is reused instead of allocating a new one. One pose (4, 4) takes the scalar path and
+    returns (8, 6) and (8,)."""
+    T_face = np.asarray(T_face, dtype=float)
+    if T_face.shape == (4, 4):
+        branches, out_of_reach, _ = _scalar_branches(model, T_face, np.zeros(6) if ref is None else ref)
+        return np.array(branches), np.array(out_of_reach)[SLOT_SIDE]
+    T_face = T_face.reshape(-1, 4, 4)
     n = T_face.shape[0]
     ref = np.zeros((n, 6)) if ref is None else np.broadcast_to(np.asarray(ref, dtype=float), (n, 6))
     joints = np.empty((8, 6, n)) if out is None else out.transpose(1, 2, 0)
@@ -180,24 +191,23 @@ def ik_branches(model: RobotModel, T_face, ref=None, out=None) -> tuple[np.ndarr
         hi = min(lo + CHUNK, n)
         T = T_face[lo:hi]
         cols = [tuple(T[:, r, c] for r in range(3)) for c in range(4)]
-        branches, out = _branches(VECTOR, g, cols[0], cols[1], cols[2], cols[3], ref[lo:hi, 0], ref[lo:hi, 3])
+        branches, out, _ = _branches(VECTOR, g, cols[0], cols[1], cols[2], cols[3], ref[lo:hi, 0], ref[lo:hi, 3])
         for k, branch in enumerate(branches):
             for j, value in enumerate(branch):
                 joints[k, j, lo:hi] = value
         reach[0, lo:hi], reach[1, lo:hi] = out
-    side = (np.arange(8) // 2) % 2
-    return joints.transpose(2, 0, 1), reach[side].T
+    return joints.transpose(2, 0, 1), reach[SLOT_SIDE].T
 
 
 def _scalar_branches(model: RobotModel, T_face: np.ndarray, ref) -> tuple[list, list]:
-    """The eight branches of one faceplate pose with plain floats (the single-call path)."""
+    """The eight branches of one faceplate pose with plain floats (the single-call path), see _branches."""
     rows = T_face.tolist()
     cols = [tuple(rows[r][c] for r in range(3)) for c in range(4)]
     return _branches(SCALAR, model.geometry, cols[0], cols[1], cols[2], cols[3], float(ref[0]), float(ref[3]))
 
 
 def ik(model: RobotModel, T, tool: Tool | None = None, T_tool=None, near=None,
-       config: Config | str | None = None, cost: str = "distance", weights=None) -> list[Solution]:
+       config: Config | str | None = None, cost: str = "distance", weights=None) -> Solutions:
     """Every solution inside the joint limits for a TCP pose T (4x4, WORLD, m), best first.
 
     Each of the eight branches is expanded by its ±2π variants (J1, J4, J6 turns, and J3 where its range
@@ -208,35 +218,40 @@ def ik(model: RobotModel, T, tool: Tool | None = None, T_tool=None, near=None,
     """
     T_face = faceplate_target(model, T, tool, T_tool)
     near = np.zeros(6) if near is None else np.asarray(near, dtype=float)
-    if near.shape != (6,) or not np.all(np.isfinite(near)):
+    if near.shape != (6,) or not math.isfinite(near.sum()):
         raise InputError(f"near must be 6 finite joint values, got {near.shape}")
     wanted = Config.parse(config) if isinstance(config, str) else config
-    branches, out = _scalar_branches(model, T_face, near)
+    branches, out, shape = _scalar_branches(model, T_face, near)
     reachable = _distinct([k for k in range(8) if out[(k // 2) % 2] <= REACH_TOL], branches)
     if not reachable:
         raise Unreachable(min(out), "the wrist centre lies outside the arm's reach")
-    lower, upper = model.limits.lower.tolist(), model.limits.upper.tolist()
-    g = model.geometry
-    candidates, flags = [], []
-    for k in reachable:
-        flip, up, front, *_ = labels(SCALAR, g, *branches[k])
-        if wanted is not None and (flip, up, front) != (wanted.flip, wanted.up, wanted.front):
-            continue
-        variants = list(_turn_variants(branches[k], lower, upper))
-        candidates += variants
-        flags += [(flip, up, front)] * len(variants)
-    if not candidates:
+    flags = [config_flags(branches[k][4], *shape[k]) for k in reachable]
+    if wanted is not None:
+        kept = [i for i, f in enumerate(flags) if f == (wanted.flip, wanted.up, wanted.front)]
+        reachable, flags = [reachable[i] for i in kept], [flags[i] for i in kept]
+        if not reachable:
+            raise NoSolutionInLimits(_no_solution_message(model, branches, reachable, wanted))
+    # Every ±2π variant of every branch at once; keep those inside the box and the coupled limits.
+    limits = model.limits
+    offsets = limits.turn_offsets
+    candidates = (np.array([branches[k] for k in reachable])[:, None, :] + offsets).reshape(-1, 6)
+    inside = np.flatnonzero(((candidates >= limits.lower - 1e-9) & (candidates <= limits.upper + 1e-9)).all(axis=1))
+    if not len(inside):
         raise NoSolutionInLimits(_no_solution_message(model, branches, reachable, wanted))
-    joints, flags = np.array(candidates), np.array(flags)
+    joints = candidates[inside]
+    flags = np.array(flags)[inside // len(offsets)]
     turns = np.ceil((joints[:, TURN_JOINTS] - math.pi) / TWO_PI - 1e-12).astype(int)
-    keep = model.limits.within_coupled(joints)
+    keep = limits.within_coupled(joints)
     if wanted is not None and wanted.turns is not None:
         keep &= np.all(turns == wanted.turns, axis=1)
-    if not keep.any():
-        raise NoSolutionInLimits(_no_solution_message(model, branches, reachable, wanted))
     costs = _costs(model, joints, near, cost, weights)
-    order = np.flatnonzero(keep)
-    order = order[np.argsort(costs[order], kind="stable")]
+    if keep.all():
+        order = np.argsort(costs, kind="stable")
+    else:
+        order = np.flatnonzero(keep)
+        if not len(order):
+            raise NoSolutionInLimits(_no_solution_message(model, branches, reachable, wanted))
+        order = order[np.argsort(costs[order], kind="stable")]
     return Solutions(joints[order], costs[order], flags[order], turns[order])
 
 
@@ -254,21 +269,6 @@ def _distinct(slots: list[int], branches) -> list[int]:
         else:
             kept.append(k)
     return kept
-
-
-def _turn_variants(branch, lower, upper):
-    """Joint vectors θ + 2πk inside the box limits (k any integer that fits, per joint)."""
-    options = []
-    for value, lo, hi in zip(branch, lower, upper):
-        lo, hi = lo - 1e-9, hi + 1e-9
-        if hi - lo < TWO_PI and lo <= value <= hi:
-            options.append((value,))
-            continue
-        k_min, k_max = math.ceil((lo - value) / TWO_PI), math.floor((hi - value) / TWO_PI)
-        if k_max < k_min:
-            return ()
-        options.append(tuple(value + TWO_PI * k for k in range(k_min, k_max + 1)))
-    return itertools.product(*options)
 
 
 def _costs(model: RobotModel, joints: np.ndarray, near: np.ndarray, cost: str, weights) -> np.ndarray:

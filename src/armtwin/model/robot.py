@@ -5,6 +5,7 @@ Working state never lives here; a model is shared freely between threads and cal
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -51,6 +52,13 @@ class Limits:
     speed: np.ndarray
     effort: np.ndarray | None = None
     coupled: tuple[CoupledLimit, ...] = ()
+    #: Every combination of 0, ±2π on the joints whose range reaches past (−π, π], shape (V, 6).
+    turn_offsets: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        wide = (self.lower < -math.pi - 1e-12) | (self.upper > math.pi + 1e-12)
+        choices = [(-2.0 * math.pi, 0.0, 2.0 * math.pi) if w else (0.0,) for w in wide]
+        object.__setattr__(self, "turn_offsets", np.array(list(itertools.product(*choices))))
 
     def within(self, J: np.ndarray, tol: float = 1e-9) -> np.ndarray:
         """Mask (...,) of pendant joint vectors inside every limit."""

@@ -73,9 +73,9 @@ def branches_figure(model: RobotModel, T_face: np.ndarray, target_mm: np.ndarray
     fig = plt.figure(figsize=(16, 8.4))
     for k in range(8):
         ax = fig.add_subplot(2, 4, k + 1, projection="3d")
-        J = joints[0, k]
-        if reach[0, k] > 1e-9:
-            _frame_axes(ax, f"slot {k}: out of reach by {reach[0, k] * 1000:.0f} mm")
+        J = joints[k]
+        if reach[k] > 1e-9:
+            _frame_axes(ax, f"slot {k}: out of reach by {reach[k] * 1000:.0f} mm")
             continue
         broken = model.limits.violations(J)
         _draw_arm(ax, arm_points(model, J, tool), colour="tab:grey" if broken else "tab:green")
