@@ -103,7 +103,19 @@ def _peer(model, J, T, ours, single_poses, args) -> dict:
     finite = np.isfinite(peer_joints).all(axis=-1)
     diff = np.abs(np.remainder(peer_joints[:, :, None, :] - ours[:, None, :, :] + np.pi, 2 * np.pi) - np.pi)
     matched = diff.max(axis=-1).min(axis=-1) < 1e-8
+    # At J5 = 0 and at a stretched elbow: how often the peer returns fewer branches than armtwin.
+    g = model.geometry
+    rng = np.random.default_rng(1)
+    singular = rng.uniform(-np.pi, np.pi, size=(20_000, 6))
+    singular[:10_000, 4] = 0.0
+    singular[10_000:, 2] = np.pi / 2 - g.elbow_angle - singular[10_000:, 1]
+    T_singular = fk(model, singular)
+    _, reach = ik_branches(model, T_singular)
+    peer_found = np.isfinite(np.asarray(robot.reach(RigidTransform.from_matrix(T_singular)).joints)).all(axis=-1)
+    fewer = peer_found.sum(axis=1) < (reach <= 1e-9).sum(axis=1)
     return {"peer": "py-opw-kinematics 1.3 (reach, inverse, batch_forward)",
+            "peer_drops_branches_at_j5_zero": float(fewer[:10_000].mean()),
+            "peer_drops_branches_at_stretched_elbow": float(fewer[10_000:].mean()),
             "peer_batch_ns_per_pose": reach_s / len(T) * 1e9,
             "peer_batch_inverse_ns_per_pose": inverse_s / n_inv * 1e9,
             "peer_single_us": single_s * 1e6,
@@ -120,7 +132,7 @@ def _table(result: dict) -> None:
     table.add_column("value", justify="right")
     for key, value in result.items():
         table.add_row(key, f"{value:.1f}" if isinstance(value, float) else str(value))
-    Console().print(table)
+    Console(width=120).print(table)
 
 
 if __name__ == "__main__":
