@@ -15,6 +15,7 @@ import numpy as np
 from armtwin.conventions import deg_to_rad, mm_to_m, xyzwpr_to_pose
 from armtwin.errors import RobotFileError
 from armtwin.model.robot import (
+    Drives,
     JOINT_NAMES,
     CoupledLimit,
     Geometry,
@@ -73,6 +74,7 @@ def parse_robot(text: str, source: str = "<robot>") -> RobotModel:
             raise RobotFileError(source, f"poses.{required}", "missing standard pose (qz, qr, qs, qn are required)")
     tools = {key: _tool(f, key, value) for key, value in f.table(data, "tools", optional=True).items()}
     inertials = _inertials(f, data.get("inertia"))
+    drives = _drives(f, f.table(data, "drives"))
     mount = f.table(data, "mount", optional=True)
     T_mount = xyzwpr_to_pose(f.vector(mount, "mount.xyzwpr", 6)) if "xyzwpr" in mount else np.eye(4)
     return RobotModel(
@@ -83,6 +85,7 @@ def parse_robot(text: str, source: str = "<robot>") -> RobotModel:
         poses=poses,
         tools=tools,
         T_mount=T_mount,
+        drives=drives,
         inertials=inertials,
         payload_kg=f.number(robot, "robot.payload_kg", positive=True) if "payload_kg" in robot else None,
         reach_m=f.number(robot, "robot.reach_m", positive=True) if "reach_m" in robot else None,
@@ -159,9 +162,6 @@ def _limits(f: _Fields, table: dict) -> Limits:
     for i, joint in enumerate(JOINT_NAMES):
         if speed[i] <= 0:
             f.fail(f"limits.speed_deg_s[{i}]", f"{joint} speed must be positive, got {speed[i]}")
-    effort = f.vector(table, "limits.effort_nm", 6) if "effort_nm" in table else None
-    if effort is not None and np.any(effort <= 0):
-        f.fail("limits.effort_nm", "every effort must be positive")
     coupled = []
     entries = table.get("coupled", [])
     if not isinstance(entries, list):
@@ -182,7 +182,25 @@ def _limits(f: _Fields, table: dict) -> Limits:
             coefficients=coefficients, lower=float(deg_to_rad(lo)), upper=float(deg_to_rad(hi)),
             source=entry.get("source", "")))
     return Limits(lower=deg_to_rad(lower), upper=deg_to_rad(upper), speed=deg_to_rad(speed),
-                  effort=effort, coupled=tuple(coupled))
+                  coupled=tuple(coupled))
+
+
+def _drives(f: _Fields, table: dict) -> Drives:
+    vectors = {}
+    for key, strictly in (("torque_limit_nm", True), ("armature_kgm2", False),
+                          ("coulomb_nm", False), ("viscous_nms_rad", False)):
+        v = f.vector(table, f"drives.{key}", 6)
+        bad = np.flatnonzero(v <= 0 if strictly else v < 0)
+        if bad.size:
+            i = int(bad[0])
+            f.fail(f"drives.{key}[{i}]", f"{JOINT_NAMES[i]} must be {'positive' if strictly else 'zero or more'}, "
+                                         f"got {v[i]}")
+        vectors[key] = v
+    return Drives(torque_limit=vectors["torque_limit_nm"], armature=vectors["armature_kgm2"],
+                  coulomb=vectors["coulomb_nm"], viscous=vectors["viscous_nms_rad"],
+                  smoothing_velocity=float(deg_to_rad(f.number(table, "drives.smoothing_velocity_deg_s",
+                                                               positive=True))),
+                  source=str(table.get("source", "assumed")))
 
 
 def _tool(f: _Fields, name: str, table) -> Tool:

@@ -50,7 +50,6 @@ class Limits:
     lower: np.ndarray
     upper: np.ndarray
     speed: np.ndarray
-    effort: np.ndarray | None = None
     coupled: tuple[CoupledLimit, ...] = ()
     #: Every combination of 0, ±2π on the joints whose range reaches past (−π, π], shape (V, 6).
     turn_offsets: np.ndarray = field(init=False)
@@ -113,6 +112,20 @@ class LinkInertial:
 
 
 @dataclass(frozen=True)
+class Drives:
+    """Per-joint drive constants on the pendant joints: motor torque limits (N·m), reflected rotor inertia
+    (armature, kg·m², on the serial joint as pinocchio adds it), and friction τ_f = F_c·tanh(J̇/v_s) + F_v·J̇
+    (N·m, N·m·s/rad, rad/s). FANUC publishes none of these: the shipped values are assumptions."""
+
+    torque_limit: np.ndarray
+    armature: np.ndarray
+    coulomb: np.ndarray
+    viscous: np.ndarray
+    smoothing_velocity: float
+    source: str = "assumed"
+
+
+@dataclass(frozen=True)
 class RobotModel:
     """One arm's constants. Joint arguments of every armtwin API are pendant joints in rad."""
 
@@ -123,6 +136,7 @@ class RobotModel:
     poses: dict[str, np.ndarray]
     tools: dict[str, Tool]
     T_mount: np.ndarray  # robot WORLD frame in the user's reference frame
+    drives: Drives
     inertials: tuple[LinkInertial, ...] = ()
     payload_kg: float | None = None
     reach_m: float | None = None

@@ -33,7 +33,7 @@ def to_urdf(model: RobotModel, tool: Tool | None = None) -> str:
     g = model.geometry
     lower, upper = serial_limits(model)
     inertials = {link.name: link for link in model.inertials}
-    effort = model.limits.effort if model.limits.effort is not None else np.zeros(6)
+    effort = model.drives.torque_limit
     out = [f"<?xml version='1.0'?>", f"<robot name={quoteattr(model.name)}>"]
     out.append(_link("base_link", inertials.get("base")))
     parent = "base_link"

@@ -1,0 +1,23 @@
+"""Dynamics of the arm with pinocchio: inertia, Coriolis, gravity, friction, inverse and forward dynamics.
+
+Models are built from the armtwin RobotModel (`build_dynamics`); link inertials come from FANUC's published
+URDF or from the thesis's shape-based estimate (`thesis_inertials`).
+"""
+
+from armtwin.dynamics.algorithms import (
+    aba,
+    coriolis_matrix,
+    crba,
+    forward_dynamics,
+    friction,
+    gravity,
+    inverse_dynamics,
+    rnea,
+    tcp_jacobian,
+)
+from armtwin.dynamics.inertia import LinkShape, THESIS_SHAPES, THESIS_TOTAL_MASS_KG, thesis_inertials
+from armtwin.dynamics.model import STANDARD_GRAVITY, DynamicsModel, Payload, build_dynamics, set_payload, with_changes
+
+__all__ = ["DynamicsModel", "LinkShape", "Payload", "STANDARD_GRAVITY", "THESIS_SHAPES", "THESIS_TOTAL_MASS_KG",
+           "aba", "build_dynamics", "coriolis_matrix", "crba", "forward_dynamics", "friction", "gravity",
+           "inverse_dynamics", "rnea", "set_payload", "tcp_jacobian", "thesis_inertials", "with_changes"]

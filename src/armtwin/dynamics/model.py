@@ -1,0 +1,146 @@
+"""DynamicsModel: a pinocchio Model of one arm built from its RobotModel, plus its drives and payload.
+
+The model holds constants; working memory lives in pinocchio Data (`create_data`), as in pinocchio. The
+chain is the serial (URDF) one: joint frames at the joint origins with zero rotation, axes z, y, −y, −x, −y, −x
+(model/chain.py), link inertials in those frames as FANUC's URDF gives them. The payload is the one thing that
+changes on a built model: `set_payload` rewrites the J6 body's inertia in place, so nothing is rebuilt.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pinocchio as pin
+
+from armtwin.errors import InputError
+from armtwin.model.chain import R_FLANGE_FACEPLATE, flange_offset, serial_chain
+from armtwin.model.robot import JOINT_NAMES, Drives, LinkInertial, RobotModel, Tool
+
+#: Standard gravity (m/s², CGPM 1901), pointing along −Z of WORLD.
+STANDARD_GRAVITY = 9.80665
+
+
+@dataclass(frozen=True)
+class Payload:
+    """A rigid load on the faceplate: mass (kg), centre of mass in the faceplate frame (m), inertia about the
+    centre of mass in faceplate axes (kg·m²), as FANUC's PAYLOAD[] schedules give it."""
+
+    mass: float
+    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+
+    def __post_init__(self):
+        com = np.asarray(self.com, dtype=float)
+        inertia = np.asarray(self.inertia, dtype=float)
+        if not np.isfinite(self.mass) or self.mass < 0:
+            raise InputError(f"payload mass must be a finite number >= 0 kg, got {self.mass}")
+        if com.shape != (3,) or not np.all(np.isfinite(com)):
+            raise InputError(f"payload centre of mass must be 3 finite numbers (m), got {self.com!r}")
+        if inertia.shape != (3, 3) or not np.allclose(inertia, inertia.T) or np.linalg.eigvalsh(inertia).min() < -1e-12:
+            raise InputError("payload inertia must be a symmetric positive semi-definite 3x3 matrix (kg·m²)")
+        object.__setattr__(self, "com", com)
+        object.__setattr__(self, "inertia", inertia)
+
+    @classmethod
+    def of_tool(cls, tool: Tool | None) -> "Payload":
+        """The mass properties of a tool as a payload (none for the bare faceplate)."""
+        return cls(0.0) if tool is None else cls(tool.mass, tool.com, tool.inertia)
+
+
+def faceplate_placement(robot: RobotModel) -> pin.SE3:
+    """SE3 of the FANUC faceplate frame in the J6 joint frame: flange offset c4, then Ry(−π/2)·Rx(π)."""
+    return pin.SE3(R_FLANGE_FACEPLATE, flange_offset(robot.geometry))
+
+
+@dataclass
+class DynamicsModel:
+    """pinocchio model (serial joints), drives on the pendant joints, tool and payload of one arm."""
+
+    robot: RobotModel
+    pin: pin.Model
+    drives: Drives
+    tool: Tool | None
+    payload: Payload
+    inertials: tuple[LinkInertial, ...]
+    faceplate_frame: int
+    tcp_frame: int
+    wrist_body: pin.Inertia  # the J6 link alone, in the J6 frame; tool and payload are added to it
+
+    def create_data(self) -> pin.Data:
+        """Working memory for the algorithms (pinocchio Data)."""
+        return self.pin.createData()
+
+
+def _body(link: LinkInertial) -> pin.Inertia:
+    return pin.Inertia(link.mass, np.asarray(link.com, dtype=float), np.asarray(link.inertia, dtype=float))
+
+
+def _joint_model(axis: np.ndarray):
+    """pinocchio's specialised RY/RZ joints for the +y and +z axes, a general revolute joint for −x and −y."""
+    if np.array_equal(axis, [0, 0, 1]):
+        return pin.JointModelRZ()
+    if np.array_equal(axis, [0, 1, 0]):
+        return pin.JointModelRY()
+    return pin.JointModelRevoluteUnaligned(np.asarray(axis, dtype=float))
+
+
+def build_dynamics(robot: RobotModel, tool: Tool | None = None, payload: Payload | None = None,
+                   inertials: tuple[LinkInertial, ...] | None = None,
+                   drives: Drives | None = None, gravity: float = STANDARD_GRAVITY) -> DynamicsModel:
+    """The pinocchio model of `robot` (FANUC's link inertials unless `inertials` is given, e.g. from
+    `thesis_inertials`), with the tool's mass on the faceplate and an extra `payload` (a workpiece)."""
+    links = {link.name: link for link in (robot.inertials if inertials is None else inertials)}
+    missing = [name for name in JOINT_NAMES if name not in links]
+    if missing:
+        raise InputError(f"robot {robot.name} has no inertial for link(s) {', '.join(missing)}: "
+                         "give inertials (for example armtwin.dynamics.thesis_inertials)")
+    drives = robot.drives if drives is None else drives
+    model = pin.Model()
+    model.name = robot.name
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity]), np.zeros(3))
+    parent = 0
+    for i, joint in enumerate(serial_chain(robot.geometry)):
+        lower, upper = -4.0 * np.pi, 4.0 * np.pi
+        parent = model.addJoint(parent, _joint_model(joint.axis), pin.SE3(np.eye(3), joint.origin), joint.name,
+                                np.full(1, drives.torque_limit[i]), np.full(1, robot.limits.speed[i]),
+                                np.full(1, lower), np.full(1, upper))
+        model.appendBodyToJoint(parent, _body(links[joint.name]), pin.SE3.Identity())
+    model.armature = np.asarray(drives.armature, dtype=float).copy()
+    faceplate = faceplate_placement(robot)
+    faceplate_frame = model.addFrame(pin.Frame("faceplate", parent, 0, faceplate, pin.FrameType.OP_FRAME))
+    T_tcp = np.eye(4) if tool is None else tool.T_flange_tcp
+    tcp_frame = model.addFrame(pin.Frame("tcp", parent, faceplate_frame, faceplate * pin.SE3(T_tcp[:3, :3], T_tcp[:3, 3]),
+                                         pin.FrameType.OP_FRAME))
+    dyn = DynamicsModel(robot=robot, pin=model, drives=drives, tool=tool, payload=Payload(0.0),
+                        inertials=tuple(links[name] for name in JOINT_NAMES), faceplate_frame=faceplate_frame,
+                        tcp_frame=tcp_frame, wrist_body=model.inertias[6].copy())
+    set_payload(dyn, Payload(0.0) if payload is None else payload)
+    return dyn
+
+
+def set_payload(dyn: DynamicsModel, payload: Payload) -> None:
+    """Change the workpiece on a built model in place: J6 body = J6 link + tool + payload (both in faceplate
+    coordinates, moved into the J6 frame)."""
+    faceplate = faceplate_placement(dyn.robot)
+    body = dyn.wrist_body.copy()
+    for load in (Payload.of_tool(dyn.tool), payload):
+        if load.mass > 0 or np.any(load.inertia):
+            body += faceplate.act(pin.Inertia(load.mass, load.com, load.inertia))
+    dyn.pin.inertias[6] = body
+    dyn.payload = payload
+
+
+def with_changes(dyn: DynamicsModel, payload: Payload | None = None, inertia_scale: float = 1.0,
+                 friction_scale: float = 1.0) -> DynamicsModel:
+    """A second, independent model that differs from `dyn` the way an uncertain controller model does:
+    another payload, link inertials scaled by `inertia_scale` (mass and tensor), friction by `friction_scale`."""
+    for name, value in (("inertia_scale", inertia_scale), ("friction_scale", friction_scale)):
+        if not np.isfinite(value) or value <= 0:
+            raise InputError(f"{name} must be a positive finite number, got {value}")
+    links = tuple(replace(link, mass=link.mass * inertia_scale, inertia=link.inertia * inertia_scale)
+                  for link in dyn.inertials)
+    drives = replace(dyn.drives, coulomb=dyn.drives.coulomb * friction_scale,
+                     viscous=dyn.drives.viscous * friction_scale)
+    return build_dynamics(dyn.robot, dyn.tool, dyn.payload if payload is None else payload, links, drives,
+                          gravity=-float(dyn.pin.gravity.linear[2]))
