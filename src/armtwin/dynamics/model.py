@@ -1,8 +1,10 @@
 """DynamicsModel: a pinocchio Model of one arm built from its RobotModel, plus its drives and payload.
 
 The model holds constants; working memory lives in pinocchio Data (`create_data`), as in pinocchio. The
-chain is the serial (URDF) one: joint frames at the joint origins with zero rotation, axes z, y, −y, −x, −y, −x
-(model/chain.py), link inertials in those frames as FANUC's URDF gives them. The payload is the one thing that
+chain is the serial (URDF) one (model/chain.py): joints at the joint origins about z, y, −y, −x, −y, −x; the
+joints about −x and −y sit in frames turned by Rz(π) so that pinocchio's fast RX/RY joints serve them, and the
+link inertials (given in the URDF frames, as FANUC's URDF gives them) are turned with them. The universe is the FANUC WORLD
+frame (on the J1 axis at the J2 height), so frame poses match armtwin's FK. The payload is the one thing that
 changes on a built model: `set_payload` rewrites the J6 body's inertia in place, so nothing is rebuilt.
 """
 
@@ -49,8 +51,10 @@ class Payload:
 
 
 def faceplate_placement(robot: RobotModel) -> pin.SE3:
-    """SE3 of the FANUC faceplate frame in the J6 joint frame: flange offset c4, then Ry(−π/2)·Rx(π)."""
-    return pin.SE3(R_FLANGE_FACEPLATE, flange_offset(robot.geometry))
+    """SE3 of the FANUC faceplate frame in pinocchio's J6 frame (the URDF J6 frame turned by C = Rz(π)):
+    flange offset c4, then Ry(−π/2)·Rx(π)."""
+    _, C = _joint_frame(serial_chain(robot.geometry)[-1].axis)
+    return pin.SE3(C.T @ R_FLANGE_FACEPLATE, C.T @ flange_offset(robot.geometry))
 
 
 @dataclass
@@ -76,13 +80,17 @@ def _body(link: LinkInertial) -> pin.Inertia:
     return pin.Inertia(link.mass, np.asarray(link.com, dtype=float), np.asarray(link.inertia, dtype=float))
 
 
-def _joint_model(axis: np.ndarray):
-    """pinocchio's specialised RY/RZ joints for the +y and +z axes, a general revolute joint for −x and −y."""
-    if np.array_equal(axis, [0, 0, 1]):
-        return pin.JointModelRZ()
-    if np.array_equal(axis, [0, 1, 0]):
-        return pin.JointModelRY()
-    return pin.JointModelRevoluteUnaligned(np.asarray(axis, dtype=float))
+#: Rz(π) turns −x into +x and −y into +y: a joint about −x or −y becomes pinocchio's fast RX or RY in a frame
+#: C = Rz(π) of the URDF joint frame (q keeps its sign, since a rotation by q about −y is C·Ry(q)·Cᵀ).
+FLIP = np.diag([-1.0, -1.0, 1.0])
+
+
+def _joint_frame(axis: np.ndarray):
+    """(pinocchio joint model, C): the joint about +axis in the frame URDF-frame·C."""
+    flip = bool(np.any(axis < 0))
+    positive = np.abs(axis)
+    joint = (pin.JointModelRX() if positive[0] else pin.JointModelRY() if positive[1] else pin.JointModelRZ())
+    return joint, FLIP if flip else np.eye(3)
 
 
 def build_dynamics(robot: RobotModel, tool: Tool | None = None, payload: Payload | None = None,
@@ -99,13 +107,18 @@ def build_dynamics(robot: RobotModel, tool: Tool | None = None, payload: Payload
     model = pin.Model()
     model.name = robot.name
     model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity]), np.zeros(3))
-    parent = 0
+    parent, C_parent = 0, np.eye(3)
+    world_in_base = np.array([0.0, 0.0, robot.geometry.world_height])
     for i, joint in enumerate(serial_chain(robot.geometry)):
         lower, upper = -4.0 * np.pi, 4.0 * np.pi
-        parent = model.addJoint(parent, _joint_model(joint.axis), pin.SE3(np.eye(3), joint.origin), joint.name,
+        origin = joint.origin - world_in_base if i == 0 else joint.origin
+        joint_model, C = _joint_frame(joint.axis)
+        placement = pin.SE3(C_parent.T @ C, C_parent.T @ origin)
+        parent = model.addJoint(parent, joint_model, placement, joint.name,
                                 np.full(1, drives.torque_limit[i]), np.full(1, robot.limits.speed[i]),
                                 np.full(1, lower), np.full(1, upper))
-        model.appendBodyToJoint(parent, _body(links[joint.name]), pin.SE3.Identity())
+        model.appendBodyToJoint(parent, pin.SE3(C, np.zeros(3)).actInv(_body(links[joint.name])), pin.SE3.Identity())
+        C_parent = C
     model.armature = np.asarray(drives.armature, dtype=float).copy()
     faceplate = faceplate_placement(robot)
     faceplate_frame = model.addFrame(pin.Frame("faceplate", parent, 0, faceplate, pin.FrameType.OP_FRAME))

@@ -1,0 +1,34 @@
+"""Computed-torque control in joint space (thesis eq. 5.2).
+
+τ = M(q)·(q̈_d − K_v·ė − K_p·e) + C(q, q̇)·q̇ + G(q) + F(q̇), e = q − q_d, evaluated each tick as one RNEA with
+the commanded acceleration (simulation/kernel.py). Gains act on the pendant joints; because q = D·J is linear,
+the serial gains are D·K·D⁻¹ and the closed loop is the same.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armtwin.control.gains import Gains
+from armtwin.conventions import serial_rate_map
+from armtwin.dynamics.model import DynamicsModel
+
+D = serial_rate_map()
+D_INV = np.linalg.inv(D)
+
+
+class ComputedTorque:
+    """Joint-space computed torque on the controller's own model (which may differ from the plant's)."""
+
+    name = "computed-torque"
+    kind = 0
+
+    def __init__(self, model: DynamicsModel, gains: Gains, compensate_friction: bool = True):
+        self.model, self.gains, self.compensate_friction = model, gains, compensate_friction
+
+    def law(self, reference):
+        """(K, feedforward, p_d, R_d) for the kernel: a = ff_k − K·x with K = [D·K_p·D⁻¹, D·K_v·D⁻¹]."""
+        K = np.hstack([D @ np.diag(self.gains.kp) @ D_INV, D @ np.diag(self.gains.kv) @ D_INV])
+        q_d, v_d, a_d = reference.J @ D.T, reference.J_dot @ D.T, reference.J_ddot @ D.T
+        feedforward = a_d + q_d @ K[:, :6].T + v_d @ K[:, 6:].T
+        return K, feedforward, reference.T[:, :3, 3], reference.T[:, :3, :3]
