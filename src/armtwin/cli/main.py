@@ -175,6 +175,100 @@ def demo_command(
     run_demo(load_robot(robot), output, out)
 
 
+@app.command("simulate")
+@fails_cleanly
+def simulate_command(
+    scenario: str = typer.Argument(..., help="point-to-point, path3d or collapse (zero torque; ignores --controller)"),
+    controller: str = typer.Option("computed-torque", "--controller", help="computed-torque, workspace or pd-gravity"),
+    payload: float = typer.Option(5.0, "--payload", help="charge held at the TCP, kg (besides the 25 kg gripper)"),
+    mismatch: Optional[str] = typer.Option(None, "--mismatch",
+                                           help="controller model errors, e.g. payload=0,inertia=0.9,friction=0.5"),
+    omega: float = typer.Option(12.0, "--omega", help="closed-loop natural frequency ω_n, rad/s"),
+    zeta: float = typer.Option(1.0, "--zeta", help="damping ratio (1 = critically damped)"),
+    duration: Optional[float] = typer.Option(None, "--duration", help="simulated time, s (default per scenario)"),
+    substeps: int = typer.Option(1, "--substeps", help="plant integration steps per 1 ms control tick"),
+    integrator: str = typer.Option("euler", "--integrator", help="euler (semi-implicit) or rk4"),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="folder for PNG figures like the thesis's 5.4-5.14"),
+    robot: Optional[str] = RobotOpt,
+    as_json: bool = JsonOpt,
+):
+    """Closed-loop simulation of one of the thesis's scenarios at a 1 kHz controller rate."""
+    from armtwin.simulation import Experiment, Mismatch, Settings, run_experiment
+
+    model = load_robot(robot)
+    exp = Experiment(scenario=scenario, controller=controller, payload_kg=payload, mismatch=Mismatch.parse(mismatch),
+                     omega_n=omega, zeta=zeta, duration=duration,
+                     settings=Settings(substeps=substeps, integrator=integrator))
+    log, result = run_experiment(model, exp)
+    if plot is not None:
+        result["figures"] = [str(p) for p in _simulation_figures(log, result, plot)]
+    if as_json:
+        print(json.dumps(result))
+        return
+    table = Table(title=f"{model.title}: {scenario}, {result['controller']}, {payload:g} kg charge")
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    for key, value in result.items():
+        if key in ("figures", "scenario", "controller"):
+            continue
+        if isinstance(value, list):
+            value = " ".join(f"{v:.3f}" for v in value)
+        elif isinstance(value, float):
+            value = f"{value:.4g}"
+        table.add_row(key, "-" if value is None else str(value))
+    out.print(table)
+    for path in result.get("figures", []):
+        out.print(f"wrote {path}")
+
+
+def _simulation_figures(log, result, folder: Path) -> list[Path]:
+    from armtwin.report import control_figures as cf
+
+    name = f"{result['scenario']}_{result['controller']}"
+    label = f"{result['scenario']}, {result['controller']}"
+    return [cf.xy_path_figure({result["controller"]: log}, folder / f"{name}_xy.png", f"X/Y path: {label}"),
+            cf.xyz_error_figure({result["controller"]: log}, folder / f"{name}_xyz_error.png", f"TCP error: {label}"),
+            cf.xyz_tracking_figure(log, folder / f"{name}_xyz.png", f"TCP against desired: {label}"),
+            cf.joint_error_figure(log, folder / f"{name}_joint_error.png", f"joint errors: {label}"),
+            cf.torque_figure(log, folder / f"{name}_torque.png", f"torque use: {label}")]
+
+
+@app.command("gravity-map")
+@fails_cleanly
+def gravity_map_command(
+    payload: float = typer.Option(5.0, "--payload", help="charge held at the TCP, kg (besides the gripper)"),
+    steps: int = typer.Option(61, "--steps", help="grid points per axis"),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="folder for the PNG map"),
+    robot: Optional[str] = RobotOpt,
+    as_json: bool = JsonOpt,
+):
+    """Gravity holding torques over the J2 × J3 range (thesis §4.5.3.1 'testing of dynamics')."""
+    from armtwin.simulation import gravity_map
+
+    model = load_robot(robot)
+    j2, j3, G, limits = gravity_map(model, payload, steps)
+    peak = np.nanmax(np.abs(G), axis=(0, 1))
+    result = {"payload_kg": payload, "steps": steps, "peak_nm": peak.tolist(), "limit_nm": limits.tolist(),
+              "peak_ratio": (peak / limits).tolist()}
+    if plot is not None:
+        from armtwin.report.control_figures import gravity_map_figure
+
+        result["figure"] = str(gravity_map_figure(j2, j3, G, limits, plot / "gravity_map.png",
+                                                  f"{model.title}, {payload:g} kg charge, J1 = J4 = J5 = J6 = 0"))
+    if as_json:
+        print(json.dumps(result))
+        return
+    table = Table(title=f"{model.title}: peak gravity torque over J2 x J3 ({payload:g} kg charge)")
+    for name in ("", *JOINT_NAMES):
+        table.add_column(name, justify="right")
+    table.add_row("peak N·m", *(f"{v:.0f}" for v in peak))
+    table.add_row("limit N·m", *(f"{v:.0f}" for v in limits))
+    table.add_row("ratio", *(f"{v:.2f}" for v in peak / limits))
+    out.print(table)
+    if plot is not None:
+        out.print(f"wrote {result['figure']}")
+
+
 def _geometry_table(model: RobotModel) -> Table:
     g = model.geometry
     table = Table(title="geometry (m)")

@@ -10,6 +10,8 @@ Thesis eq. 4.50:  J̈ = M⁻¹·(Q − C·J̇ − F − G − Jᵀ·W)          
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -22,10 +24,10 @@ D = serial_rate_map()
 D_INV = np.linalg.inv(D)
 
 
-def _batch(*arrays):
-    """Stack the arguments as (N, 6) float arrays of one N; say whether the call was for one vector."""
+def _checked(*arrays):
+    """The arguments as (N, 6) float arrays of one N, and whether the call was for single vectors."""
     out = [np.asarray(a, dtype=float) for a in arrays]
-    single = out[0].ndim == 1
+    single = all(a.shape == (6,) for a in out)
     out = [np.atleast_2d(a) for a in out]
     for a in out:
         if a.ndim != 2 or a.shape[1] != 6 or a.shape[0] != out[0].shape[0]:
@@ -35,40 +37,69 @@ def _batch(*arrays):
     return out, single
 
 
-def _each(single, rows):
-    stacked = np.array(rows)
-    return stacked[0] if single else stacked
+def _serial(J: np.ndarray) -> np.ndarray:
+    """q = D·J for one vector: q3 = J3 + J2 (conventions.pendant_to_serial, without its generality)."""
+    q = J.copy()
+    q[2] += J[1]
+    return q
+
+
+def _pendant_torque(tau_q: np.ndarray) -> np.ndarray:
+    """τ_J = Dᵀ·τ_q in place: the J2 motor carries the serial J2 and J3 torques."""
+    tau_q[1] += tau_q[2]
+    return tau_q
+
+
+def _pendant_matrix(A_q: np.ndarray) -> np.ndarray:
+    """Dᵀ·A·D in place for one matrix or a stack (for M and C)."""
+    A_q[..., :, 1] += A_q[..., :, 2]
+    A_q[..., 1, :] += A_q[..., 2, :]
+    return A_q
+
+
+def _fast(*arrays) -> bool:
+    """True for single float vectors of shape (6,) with finite values: they skip the batch machinery."""
+    for a in arrays:
+        if type(a) is not np.ndarray or a.shape != (6,) or a.dtype != np.float64 or not math.isfinite(sum(a.tolist())):
+            return False
+    return True
 
 
 def rnea(dyn: DynamicsModel, data: pin.Data, J, J_dot, J_ddot) -> np.ndarray:
     """Rigid-body inverse dynamics M·J̈ + C·J̇ + G, armature included (recursive Newton–Euler)."""
-    (Jb, Vb, Ab), single = _batch(J, J_dot, J_ddot)
-    q, v, a = Jb @ D.T, Vb @ D.T, Ab @ D.T
-    return _each(single, [D.T @ pin.rnea(dyn.pin, data, *row) for row in zip(q, v, a)])
+    if _fast(J, J_dot, J_ddot):
+        return _pendant_torque(pin.rnea(dyn.pin, data, _serial(J), _serial(J_dot), _serial(J_ddot)))
+    (Jb, Vb, Ab), single = _checked(J, J_dot, J_ddot)
+    out = np.array([pin.rnea(dyn.pin, data, *row) for row in zip(Jb @ D.T, Vb @ D.T, Ab @ D.T)]) @ D
+    return out[0] if single else out
 
 
 def crba(dyn: DynamicsModel, data: pin.Data, J) -> np.ndarray:
     """Joint-space inertia matrix M(J), symmetric positive definite (composite rigid body algorithm)."""
-    (Jb,), single = _batch(J)
-    rows = []
-    for q in Jb @ D.T:
-        M = pin.crba(dyn.pin, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        rows.append(D.T @ M @ D)
-    return _each(single, rows)
+    if _fast(J):
+        return _pendant_matrix(pin.crba(dyn.pin, data, _serial(J)))
+    (Jb,), single = _checked(J)
+    out = _pendant_matrix(np.array([pin.crba(dyn.pin, data, q) for q in Jb @ D.T]))
+    return out[0] if single else out
 
 
 def coriolis_matrix(dyn: DynamicsModel, data: pin.Data, J, J_dot) -> np.ndarray:
     """Coriolis matrix C(J, J̇) with Ṁ − 2C skew-symmetric (Christoffel symbols, thesis eq. 4.49)."""
-    (Jb, Vb), single = _batch(J, J_dot)
-    return _each(single, [D.T @ pin.computeCoriolisMatrix(dyn.pin, data, q, v) @ D
-                          for q, v in zip(Jb @ D.T, Vb @ D.T)])
+    if _fast(J, J_dot):
+        return _pendant_matrix(pin.computeCoriolisMatrix(dyn.pin, data, _serial(J), _serial(J_dot)))
+    (Jb, Vb), single = _checked(J, J_dot)
+    out = _pendant_matrix(np.array([pin.computeCoriolisMatrix(dyn.pin, data, q, v)
+                                    for q, v in zip(Jb @ D.T, Vb @ D.T)]))
+    return out[0] if single else out
 
 
 def gravity(dyn: DynamicsModel, data: pin.Data, J) -> np.ndarray:
     """Gravity torques G(J) = ∂V/∂J: the torques that hold the arm still."""
-    (Jb,), single = _batch(J)
-    return _each(single, [D.T @ pin.computeGeneralizedGravity(dyn.pin, data, q) for q in Jb @ D.T])
+    if _fast(J):
+        return _pendant_torque(pin.computeGeneralizedGravity(dyn.pin, data, _serial(J)))
+    (Jb,), single = _checked(J)
+    out = np.array([pin.computeGeneralizedGravity(dyn.pin, data, q) for q in Jb @ D.T]) @ D
+    return out[0] if single else out
 
 
 def friction(drives: Drives, J_dot) -> np.ndarray:
@@ -96,22 +127,27 @@ def _wrench_torques(dyn, data, Jb, wrench):
 def inverse_dynamics(dyn: DynamicsModel, data: pin.Data, J, J_dot, J_ddot, wrench=None) -> np.ndarray:
     """Thesis eq. 4.40: Q = M·J̈ + C·J̇ + F(J̇) + G + Jᵀ·W, where W = (f, m) is the wrench the TCP exerts on
     its surroundings, in WORLD axes (N, N·m)."""
-    (Jb, Vb, Ab), single = _batch(J, J_dot, J_ddot)
+    (Jb, Vb, Ab), single = _checked(J, J_dot, J_ddot)
     Q = rnea(dyn, data, Jb, Vb, Ab) + friction(dyn.drives, Vb) + _wrench_torques(dyn, data, Jb, wrench)
     return Q[0] if single else Q
 
 
 def aba(dyn: DynamicsModel, data: pin.Data, J, J_dot, tau) -> np.ndarray:
-    """Rigid-body forward dynamics J̈ = M⁻¹·(τ − C·J̇ − G) (articulated body algorithm)."""
-    (Jb, Vb, Tb), single = _batch(J, J_dot, tau)
-    tau_q = Tb @ D_INV  # τ_q = D⁻ᵀ·τ_J, row-wise
-    return _each(single, [D_INV @ pin.aba(dyn.pin, data, q, v, t)
-                          for q, v, t in zip(Jb @ D.T, Vb @ D.T, tau_q)])
+    """Rigid-body forward dynamics J̈ = M⁻¹·(τ − C·J̇ − G) (articulated body algorithm); τ_q = D⁻ᵀ·τ_J."""
+    if _fast(J, J_dot, tau):
+        tau_q = tau.copy()
+        tau_q[1] -= tau[2]
+        acc = pin.aba(dyn.pin, data, _serial(J), _serial(J_dot), tau_q)
+        acc[2] -= acc[1]
+        return acc
+    (Jb, Vb, Tb), single = _checked(J, J_dot, tau)
+    out = np.array([pin.aba(dyn.pin, data, q, v, t) for q, v, t in zip(Jb @ D.T, Vb @ D.T, Tb @ D_INV)]) @ D_INV.T
+    return out[0] if single else out
 
 
 def forward_dynamics(dyn: DynamicsModel, data: pin.Data, J, J_dot, tau, wrench=None) -> np.ndarray:
     """Thesis eq. 4.50: J̈ = M⁻¹·(Q − C·J̇ − F(J̇) − G − Jᵀ·W)."""
-    (Jb, Vb, Tb), single = _batch(J, J_dot, tau)
+    (Jb, Vb, Tb), single = _checked(J, J_dot, tau)
     net = Tb - friction(dyn.drives, Vb) - _wrench_torques(dyn, data, Jb, wrench)
     A = aba(dyn, data, Jb, Vb, net)
     return A[0] if single else A

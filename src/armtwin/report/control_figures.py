@@ -1,0 +1,124 @@
+"""Figures of closed-loop runs in the style of the thesis's figs. 5.4–5.14, and the gravity-load map."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from armtwin.conventions import m_to_mm, rad_to_deg  # noqa: E402
+from armtwin.model.robot import JOINT_NAMES  # noqa: E402
+from armtwin.simulation.simulator import Log  # noqa: E402
+
+AXES = ("X", "Y", "Z")
+
+
+def _save(fig, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def xy_path_figure(logs: dict[str, Log], path: Path, title: str) -> Path:
+    """Desired and actual TCP paths in the X/Y plane (thesis figs. 5.4, 5.9, 5.14)."""
+    fig, ax = plt.subplots(figsize=(6.4, 5.6))
+    first = next(iter(logs.values()))
+    desired = m_to_mm(first.T_desired[:, :2, 3])
+    ax.plot(desired[:, 0], desired[:, 1], "k--", lw=1.2, label="desired")
+    for label, log in logs.items():
+        p = m_to_mm(log.T[:, :2, 3])
+        ax.plot(p[:, 0], p[:, 1], lw=1.6, label=label)
+        if log is not first:
+            d = m_to_mm(log.T_desired[:, :2, 3])
+            ax.plot(d[:, 0], d[:, 1], ":", lw=1.0, color="grey")
+    ax.set_xlabel("X (mm, WORLD)")
+    ax.set_ylabel("Y (mm, WORLD)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title(title)
+    return _save(fig, path)
+
+
+def xyz_error_figure(logs: dict[str, Log], path: Path, title: str) -> Path:
+    """TCP position error X, Y, Z against time (thesis figs. 5.5, 5.7, 5.10, 5.12, 5.13)."""
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for label, log in logs.items():
+        e = m_to_mm(log.position_error)
+        for i, ax in enumerate(axes):
+            ax.plot(log.t, e[:, i], lw=1.3, label=label)
+    for i, ax in enumerate(axes):
+        ax.axhline(1.0, color="grey", lw=0.6, ls=":")
+        ax.axhline(-1.0, color="grey", lw=0.6, ls=":")
+        ax.set_ylabel(f"{AXES[i]} error (mm)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right")
+    axes[0].set_title(title)
+    axes[-1].set_xlabel("t (s)")
+    return _save(fig, path)
+
+
+def xyz_tracking_figure(log: Log, path: Path, title: str) -> Path:
+    """TCP X, Y, Z against the desired path (thesis figs. 5.6, 5.11)."""
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    p, d = m_to_mm(log.T[:, :3, 3]), m_to_mm(log.T_desired[:, :3, 3])
+    for i, ax in enumerate(axes):
+        ax.plot(log.t, d[:, i], "k--", lw=1.0, label="desired")
+        ax.plot(log.t, p[:, i], lw=1.4, label="actual")
+        ax.set_ylabel(f"{AXES[i]} (mm)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right")
+    axes[0].set_title(title)
+    axes[-1].set_xlabel("t (s)")
+    return _save(fig, path)
+
+
+def joint_error_figure(log: Log, path: Path, title: str) -> Path:
+    """Joint errors J − J_d in degrees (thesis fig. 5.8)."""
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    e = rad_to_deg(log.joint_error)
+    for i, name in enumerate(JOINT_NAMES):
+        ax.plot(log.t, e[:, i], lw=1.2, label=name)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("joint error (deg)")
+    ax.grid(alpha=0.3)
+    ax.legend(ncol=6, fontsize=8)
+    ax.set_title(title)
+    return _save(fig, path)
+
+
+def torque_figure(log: Log, path: Path, title: str) -> Path:
+    """Motor torque use |τ|/τ_max per joint against time."""
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    ratio = log.tau / log.tau_limit
+    for i, name in enumerate(JOINT_NAMES):
+        ax.plot(log.t[:-1], ratio[:, i], lw=1.2, label=name)
+    ax.axhline(1.0, color="red", lw=0.8)
+    ax.axhline(-1.0, color="red", lw=0.8)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("τ / τ_max")
+    ax.grid(alpha=0.3)
+    ax.legend(ncol=6, fontsize=8)
+    ax.set_title(title)
+    return _save(fig, path)
+
+
+def gravity_map_figure(j2, j3, G, limits, path: Path, title: str) -> Path:
+    """Holding torques of J2 and J3 over the pendant J2 × J3 range, as a share of the motor limits."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
+    extent = [rad_to_deg(j3[0]), rad_to_deg(j3[-1]), rad_to_deg(j2[0]), rad_to_deg(j2[-1])]
+    for ax, joint in zip(axes, (1, 2)):
+        image = ax.imshow(G[:, :, joint] / limits[joint], origin="lower", extent=extent, aspect="auto",
+                          cmap="coolwarm", vmin=-1, vmax=1)
+        ax.set_xlabel("J3 (deg, from horizontal)")
+        ax.set_ylabel("J2 (deg)")
+        ax.set_title(f"{JOINT_NAMES[joint]} gravity torque / limit ({limits[joint]:.0f} N·m)")
+        fig.colorbar(image, ax=ax)
+    fig.suptitle(title)
+    return _save(fig, path)
