@@ -45,7 +45,7 @@ def test_kernel_dynamics_match_pinocchio(plant, ic, rng):
         M_pin = pin.crba(plant.pin, data, q)
         assert np.allclose(M, np.triu(M_pin) + np.triu(M_pin, 1).T, rtol=1e-12, atol=1e-9)
         acc = np.empty(6)
-        kernel._solve_spd(M, tau - pin.nonLinearEffects(plant.pin, data, q, v), acc)
+        kernel._solve_spd(M, tau - pin.nonLinearEffects(plant.pin, data, q, v), np.zeros((6, 6)), acc)
         assert np.allclose(acc, a, atol=1e-9)
 
 

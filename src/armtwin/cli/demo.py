@@ -1,7 +1,8 @@
-"""`armtwin demo`: the thesis's chapter 4 (kinematics) walked through on the embedded robot.
+"""`armtwin demo`: the thesis's chapters 4 and 5 walked through on the embedded robot.
 
 It prints FK of the standard poses, every IK solution of a published pose and the thesis's choice between
-them, the Jacobian and static torques at the nominal pose, a round-trip self-check, and writes figures.
+them, the Jacobian and static torques at the nominal pose, a round-trip self-check, then the dynamics and
+control study (cli/demo_control.py), and writes figures.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from armtwin.kinematics import (
     singularity_distances,
     static_torques,
 )
+from armtwin.cli.demo_control import run_control_demo
 from armtwin.model.robot import JOINT_NAMES, RobotModel, Tool
 from armtwin.report.figures import branches_figure, standard_poses_figure, workspace_slice_figure
 
@@ -102,7 +104,10 @@ def run_demo(model: RobotModel, folder: Path, console: Console) -> None:
     console.print(f"100,000 random poses, all 8 branches each: worst FK(IK) error "
                   f"{error:.1e}, original joints among the branches in {found:.1%} of poses")
 
+    figures = [standard_poses_figure(model, folder / "standard_poses.png", gripper),
+               workspace_slice_figure(model, folder / "workspace_slice.png")]
+    if model.inertials and gripper is not None:
+        figures += run_control_demo(model, folder, console)
     console.rule("figures")
-    for path in (standard_poses_figure(model, folder / "standard_poses.png", gripper),
-                 workspace_slice_figure(model, folder / "workspace_slice.png")):
+    for path in figures:
         console.print(f"wrote {path}")

@@ -169,7 +169,7 @@ def demo_command(
     output: Path = typer.Option(Path("out"), "--out", help="folder for the PNG figures"),
     robot: Optional[str] = RobotOpt,
 ):
-    """A walkthrough of the thesis's chapter 4 on the embedded model: FK, IK, Jacobian and figures."""
+    """A walkthrough of the thesis's chapters 4 and 5 on the embedded model: kinematics, dynamics, control, figures."""
     from armtwin.cli.demo import run_demo
 
     run_demo(load_robot(robot), output, out)

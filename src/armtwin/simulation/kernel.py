@@ -82,11 +82,16 @@ class Buffers(NamedTuple):
     ao: np.ndarray  # (7, 3) linear accelerations of the origins (and of the TCP)
     F: np.ndarray  # (6, 3) force each link takes from its parent
     N: np.ndarray  # (6, 3) moment about its origin that each link takes from its parent
+    v3: np.ndarray  # (3, 3) three 3-vectors of scratch
+    v6: np.ndarray  # (4, 6) four 6-vectors of scratch (row 3 stays zero)
+    L: np.ndarray  # (6, 6) Cholesky factor
+    Jv: np.ndarray  # (6, 3) linear Jacobian columns of one body
 
     @classmethod
     def new(cls) -> "Buffers":
         return cls(np.zeros((7, 3, 3)), np.zeros((7, 3)), np.zeros((6, 3)), np.zeros((6, 3)), np.zeros((6, 3, 3)),
-                   np.zeros((6, 3)), np.zeros((6, 3)), np.zeros((7, 3)), np.zeros((6, 3)), np.zeros((6, 3)))
+                   np.zeros((6, 3)), np.zeros((6, 3)), np.zeros((7, 3)), np.zeros((6, 3)), np.zeros((6, 3)),
+                   np.zeros((3, 3)), np.zeros((4, 6)), np.zeros((6, 6)), np.zeros((6, 3)))
 
 
 @njit
@@ -155,8 +160,7 @@ def _cross_add(a, b, scale, out):
 def _rnea(km, b, v, a, gravity_on, tau):
     """Recursive Newton–Euler in WORLD axes on the kinematics in b: τ = M·a + C·v + G·gravity_on (armature
     included), written into tau. Forward pass: ω, ω̇ and the origins' accelerations; backward pass: forces."""
-    t1 = np.empty(3)
-    t2 = np.empty(3)
+    t1, t2, d = b.v3[0], b.v3[1], b.v3[2]
     for i in range(6):
         if i == 0:
             for r in range(3):
@@ -174,7 +178,6 @@ def _rnea(km, b, v, a, gravity_on, tau):
         _cross_add(b.w[i - 1], t1, 1.0, t2)
         _cross_add(b.w[i - 1], t2, 1.0, b.ao[i])
         _cross_add(b.w[i - 1], b.z[i], v[i], b.dw[i])
-    d = np.empty(3)
     for i in range(5, -1, -1):
         f = b.F[i]
         nm = b.N[i]
@@ -211,9 +214,7 @@ def _rnea(km, b, v, a, gravity_on, tau):
 def _mass_matrix(km, b, M):
     """Thesis eq. 4.46, M = Σᵢ (mᵢ·Jᵥᵢᵀ·Jᵥᵢ + J_ωᵢᵀ·Iᵢ·J_ωᵢ) + diag(armature), on the kinematics in b."""
     M[:, :] = 0.0
-    Jv = np.empty((6, 3))
-    d = np.empty(3)
-    Iz = np.empty(3)
+    Jv, d, Iz = b.Jv, b.v3[0], b.v3[1]
     for i in range(6):
         for j in range(i + 1):
             for r in range(3):
@@ -259,21 +260,19 @@ def _log3(R):
 @njit
 def _friction_serial(km, v, out):
     """out += D⁻ᵀ·F(D⁻¹·v): pendant-joint friction F = F_c·tanh(J̇/v_s) + F_v·J̇ as serial torques."""
-    F = np.empty(6)
     for i in range(6):
         rate = v[i] - v[1] if i == 2 else v[i]
-        F[i] = km.coulomb[i] * np.tanh(rate / km.smoothing) + km.viscous[i] * rate
-    F[1] -= F[2]
-    for i in range(6):
-        out[i] += F[i]
+        F = km.coulomb[i] * np.tanh(rate / km.smoothing) + km.viscous[i] * rate
+        out[i] += F
+        if i == 2:
+            out[1] -= F
 
 
 @njit
 def _tcp_state(km, b, v, J, dJv):
     """World-aligned TCP Jacobian (v; ω) and J̇·v (the classical TCP acceleration at q̈ = 0), on the
     kinematics in b; uses b.w, b.dw, b.ao as scratch."""
-    t1 = np.empty(3)
-    t2 = np.empty(3)
+    t1, t2 = b.v3[0], b.v3[1]
     for r in range(3):
         b.w[0, r] = b.z[0, r] * v[0]
         b.dw[0, r] = 0.0
@@ -303,9 +302,8 @@ def _tcp_state(km, b, v, J, dJv):
 
 
 @njit
-def _solve_spd(M, rhs, out):
-    """Cholesky solve of M·x = rhs for a symmetric positive definite M, into out."""
-    L = np.zeros((6, 6))
+def _solve_spd(M, rhs, L, out):
+    """Cholesky solve of M·x = rhs for a symmetric positive definite M, into out (L: scratch)."""
     for i in range(6):
         for j in range(i + 1):
             s = M[i, j]
@@ -348,7 +346,7 @@ def control_torque(kind, ckm, b, k, x, K, feedforward, p_d, R_d, compensate, tau
         tau[:] = 0.0
         return
     _kinematics(ckm, q, b)
-    zero = np.zeros(6)
+    zero = b.v6[3]
     if kind == CONTROL_PD_GRAVITY:
         _rnea(ckm, b, zero, zero, 1.0, tau)
         tau += feedforward[k] - K @ x
@@ -377,11 +375,13 @@ def control_torque(kind, ckm, b, k, x, K, feedforward, p_d, R_d, compensate, tau
 def _plant_acceleration(pkm, b, M, x, tau_q, out):
     """q̈ = M⁻¹·(τ − C·q̇ − G − F(q̇)) of the plant at x, into out."""
     _kinematics(pkm, x[:6], b)
-    bias = np.empty(6)
-    _rnea(pkm, b, x[6:], np.zeros(6), 1.0, bias)
+    bias, net = b.v6[0], b.v6[1]
+    _rnea(pkm, b, x[6:], b.v6[3], 1.0, bias)
     _friction_serial(pkm, x[6:], bias)
     _mass_matrix(pkm, b, M)
-    _solve_spd(M, tau_q - bias, out)
+    for i in range(6):
+        net[i] = tau_q[i] - bias[i]
+    _solve_spd(M, net, b.L, out)
 
 
 @njit
