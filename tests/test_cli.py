@@ -112,3 +112,48 @@ def test_demo_writes_its_figures(tmp_path):
     for name in ("standard_poses.png", "ik_branches.png", "workspace_slice.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "100.0% of poses" in result.stdout
+
+
+def test_simulate_json_has_the_metrics_and_beats_the_thesis(tmp_path):
+    result = run("simulate", "point-to-point", "--controller", "workspace", "--json", "--plot", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    m = json.loads(result.stdout)
+    for key in ("settle_time_s", "overshoot_mm", "max_error_mm", "rms_error_mm", "max_torque_ratio"):
+        assert key in m
+    assert m["settle_time_s"] < 1.5 and m["overshoot_mm"] <= 0.5 and m["max_torque_ratio"] <= 1.0
+    assert all((tmp_path / name).read_bytes()[:4] == b"\x89PNG" for name in
+               ("point-to-point_workspace_xy.png", "point-to-point_workspace_xyz_error.png"))
+
+
+def test_gravity_map_and_simulate_errors():
+    result = run("gravity-map", "--steps", "11", "--json")
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["peak_ratio"][1] < 1.0
+    for args, message in ((("simulate", "circle"), "unknown scenario"),
+                          (("simulate", "path3d", "--controller", "magic"), "unknown controller"),
+                          (("simulate", "path3d", "--mismatch", "mass=3"), "--mismatch: 'mass=3'"),
+                          (("simulate", "path3d", "--integrator", "leapfrog"), "integrator must be")):
+        failed = run(*args)
+        assert failed.returncode == 2 and message in failed.stderr and "Traceback" not in failed.stderr
+
+
+def test_plan_transfer_json_with_no_arguments(tmp_path):
+    result = run("plan", "transfer", "--json")
+    assert result.returncode == 0, result.stderr
+    s = json.loads(result.stdout)
+    for key in ("duration_s", "baseline_tp_s", "baseline_thesis_s", "peak_payload_accel", "payload_accel_limit",
+                "feasible"):
+        assert key in s
+    assert s["feasible"] and s["duration_s"] < s["baseline_tp_s"] < s["baseline_thesis_s"]
+    plotted = run("plan", "transfer", "--plot", str(tmp_path))
+    assert plotted.returncode == 0 and (tmp_path / "hot_transfer.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_plan_joint_and_line():
+    joint = json.loads(run("plan", "joint", "--from", "0,0,0,0,0,0", "--to", "30,-20,10,0,45,0", "--speed", "80",
+                           "--json").stdout)
+    assert joint["feasible"] and joint["peak_speed_ratio"] <= 0.8 + 1e-9
+    line = run("plan", "line", "--from", "0,0,0,0,-90,0", "--to", "3800,0,400,180,0,180", "--json")
+    assert line.returncode == 2 and "% of the path" in line.stderr
+    bad = run("plan", "joint", "--from", "0,0,0", "--to", "0,0,0,0,0,0")
+    assert bad.returncode == 2 and "needs 6 numbers" in bad.stderr

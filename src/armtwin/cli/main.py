@@ -19,7 +19,7 @@ from rich.table import Table
 
 from armtwin.cli import parse
 from armtwin.conventions import pose_to_xyzwpr, rad_to_deg
-from armtwin.errors import ArmtwinError
+from armtwin.errors import ArmtwinError, InputError
 from armtwin.kinematics import config_of, fk, ik
 from armtwin.model import builtin_robots, load_robot
 from armtwin.model.robot import JOINT_NAMES, RobotModel
@@ -28,6 +28,8 @@ from armtwin.model.urdf import to_urdf
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="FANUC R-2000i/210F kinematics, planning and twin.")
 robot_app = typer.Typer(no_args_is_help=True, help="Robot models: list, show, export.")
 app.add_typer(robot_app, name="robot")
+plan_app = typer.Typer(no_args_is_help=True, help="Motion planning: joint moves, lines, the hot transfer.")
+app.add_typer(plan_app, name="plan")
 
 NUMBERS = {"ignore_unknown_options": True, "allow_extra_args": False}
 EXIT_INPUT = 2
@@ -267,6 +269,150 @@ def gravity_map_command(
     out.print(table)
     if plot is not None:
         out.print(f"wrote {result['figure']}")
+
+
+PROFILES = ("fanuc", "quintic", "jerk", "optimal")
+
+
+def _print_motion(title: str, result: dict, as_json: bool) -> None:
+    """One JSON object, or a table of the totals and the per-joint peaks."""
+    if as_json:
+        print(json.dumps(result))
+        return
+    table = Table(title=title)
+    table.add_column("")
+    for name in JOINT_NAMES:
+        table.add_column(name, justify="right")
+    joints = result["joints"]
+    for key, label in (("peak_speed_ratio", "speed / limit"), ("peak_accel_ratio", "accel / limit"),
+                       ("peak_torque_ratio", "torque / limit")):
+        table.add_row(label, *(f"{joints[name][key]:.3f}" for name in JOINT_NAMES))
+    out.print(table)
+    limit = result.get("payload_accel_limit")
+    out.print(f"duration {result['duration_s']:.3f} s, peak charge acceleration {result['peak_payload_accel']:.2f} m/s²"
+              + (f" (limit {limit:g})" if limit else "") + f", feasible: {'yes' if result['feasible'] else 'NO'}")
+
+
+def _planning_model(robot: Optional[str], tool: Optional[str], charge: float):
+    from armtwin.dynamics import Payload, build_dynamics
+
+    model = load_robot(robot)
+    tool_model = parse.tool(model, tool)
+    com = tool_model.T_flange_tcp[:3, 3] if tool_model is not None else np.zeros(3)
+    return model, tool_model, build_dynamics(model, tool_model, Payload(charge, com))
+
+
+@plan_app.command("joint")
+@fails_cleanly
+def plan_joint(
+    start: str = typer.Option(..., "--from", help="start joints J1,..,J6 (deg)"),
+    goal: str = typer.Option(..., "--to", help="goal joints J1,..,J6 (deg)"),
+    speed: float = typer.Option(100.0, "--speed", help="% of the datasheet joint speeds (FANUC J)"),
+    profile: str = typer.Option("fanuc", "--profile", help="fanuc (synchronised trapezoid), quintic, jerk (ruckig) "
+                                                          "or optimal (TOPP-RA)"),
+    duration: Optional[float] = typer.Option(None, "--duration", help="quintic only: the move time, s"),
+    robot: Optional[str] = RobotOpt,
+    tool: Optional[str] = typer.Option("gripper", "--tool", help="tool name or x,y,z,w,p,r; 'none' for the faceplate"),
+    charge: float = typer.Option(5.0, "--charge", help="charge held at the TCP, kg"),
+    as_json: bool = JsonOpt,
+):
+    """A joint move from --from to --to, with a feasibility report."""
+    from armtwin.trajectory import jerk_limited, joint_move, quintic, synchronized_profile, time_optimal, times
+    from armtwin.trajectory.feasibility import feasibility
+    from armtwin.trajectory.topp import Limits
+    from armtwin.trajectory.trajectory import Trajectory
+
+    model, _, dyn = _planning_model(robot, None if tool == "none" else tool, charge)
+    J0, J1 = parse.joints_deg(start, "--from"), parse.joints_deg(goal, "--to")
+    if profile not in PROFILES:
+        raise InputError(f"--profile must be one of {', '.join(PROFILES)}, got {profile!r}")
+    if not 0 < speed <= 100:
+        raise InputError(f"--speed must be in (0, 100] %, got {speed}")
+    if profile == "fanuc":
+        traj = joint_move(model, J0, J1, speed)
+    elif profile == "quintic":
+        T = duration if duration is not None else 1.875 * synchronized_profile(model, J0, J1, speed).duration
+        t = times(T)
+        traj = Trajectory(t, *quintic(J0, J1, T, t))
+    elif profile == "jerk":
+        traj = jerk_limited(model, J0, J1, speed_scale=speed / 100.0)
+    else:
+        traj = time_optimal(dyn, np.vstack([J0, J1]), Limits(speed_scale=speed / 100.0))
+    _print_motion(f"{model.title}: {profile} joint move at {speed:g} %", feasibility(dyn, traj), as_json)
+
+
+@plan_app.command("line")
+@fails_cleanly
+def plan_line(
+    start: str = typer.Option(..., "--from", help="start joints J1,..,J6 (deg)"),
+    goal: str = typer.Option(..., "--to", help="goal TCP pose X,Y,Z (mm),W,P,R (deg) in WORLD"),
+    speed: float = typer.Option(1500.0, "--speed", help="TCP speed, mm/sec (FANUC L)"),
+    orientation: float = typer.Option(360.0, "--orient", help="orientation speed limit, deg/sec"),
+    robot: Optional[str] = RobotOpt,
+    tool: Optional[str] = typer.Option("gripper", "--tool", help="tool name or x,y,z,w,p,r; 'none' for the faceplate"),
+    charge: float = typer.Option(5.0, "--charge", help="charge held at the TCP, kg"),
+    as_json: bool = JsonOpt,
+):
+    """A straight TCP line (FANUC L) from the joints --from to the pose --to."""
+    from armtwin.trajectory.cartesian import LinearSpeed, line
+    from armtwin.trajectory.feasibility import feasibility
+
+    model, tool_model, dyn = _planning_model(robot, None if tool == "none" else tool, charge)
+    J0 = parse.joints_deg(start, "--from")
+    T1 = parse.pose_mm_deg(goal, "--to")
+    traj = line(model, tool_model, J0, T1, LinearSpeed.mm_s(speed, orientation))
+    _print_motion(f"{model.title}: L at {speed:g} mm/sec", feasibility(dyn, traj), as_json)
+
+
+@plan_app.command("transfer")
+@fails_cleanly
+def plan_transfer(
+    cell: Optional[str] = typer.Option(None, "--cell", help="built-in cell name or a cell TOML file (default: the thesis's)"),
+    payload_accel: Optional[float] = typer.Option(None, "--payload-accel",
+                                                  help="limit on the charge's acceleration, m/s² (default: the cell's)"),
+    charge: Optional[float] = typer.Option(None, "--charge", help="charge mass, kg (default: the cell's)"),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="folder for the PNG of q, TCP speed and acceleration"),
+    as_json: bool = JsonOpt,
+):
+    """The fastest oven-to-press transfer the charge survives, against the TP program and the thesis."""
+    from armtwin.cell import load_cell
+    from armtwin.cell.transfer import plan_hot_transfer
+
+    if payload_accel is not None and not (np.isfinite(payload_accel) and payload_accel > 0):
+        raise InputError(f"--payload-accel must be a positive number of m/s², got {payload_accel}")
+    if charge is not None and not (np.isfinite(charge) and charge >= 0):
+        raise InputError(f"--charge must be >= 0 kg, got {charge}")
+    the_cell = load_cell(cell)
+    plan = plan_hot_transfer(the_cell, payload_accel, charge)
+    summary = plan.summary
+    if plot is not None:
+        from armtwin.dynamics import Payload, build_dynamics
+        from armtwin.report.trajectory_figures import motion_figure
+
+        model = load_robot(the_cell.robot)
+        tool_model = model.tool(the_cell.tool)
+        dyn = build_dynamics(model, tool_model, Payload(summary["charge_kg"], tool_model.T_flange_tcp[:3, 3]))
+        summary["figure"] = str(motion_figure(dyn, {"armtwin": plan.optimal, "TP program": plan.tp,
+                                                    "thesis 2 s points": plan.thesis},
+                                              plot / "hot_transfer.png", "hot transfer " + " → ".join(summary["positions"]),
+                                              summary["payload_accel_limit"]))
+    if as_json:
+        print(json.dumps(summary))
+        return
+    table = Table(title=f"{the_cell.title}: hot transfer {' → '.join(summary['positions'])}")
+    for name in ("motion", "duration s", "peak charge accel m/s²", "within the charge limit"):
+        table.add_column(name, justify="right")
+    limit = summary["payload_accel_limit"]
+    table.add_row("armtwin (TOPP-RA)", f"{summary['duration_s']:.3f}", f"{summary['peak_payload_accel']:.2f}",
+                  "yes" if summary["feasible"] else "NO")
+    table.add_row("TP program (J 80 % FINE, L 1500 mm/sec FINE)", f"{summary['baseline_tp_s']:.3f}",
+                  f"{summary['baseline_tp_peak_payload_accel']:.2f}", "yes" if summary["baseline_tp_feasible"] else "NO")
+    table.add_row("thesis (a point every 2 s)", f"{summary['baseline_thesis_s']:.3f}",
+                  f"{summary['baseline_thesis_peak_payload_accel']:.2f}", "yes" if summary["baseline_thesis_feasible"] else "NO")
+    out.print(table)
+    out.print(f"charge {summary['charge_kg']:g} kg, acceleration limit {limit:g} m/s² (an assumption; --payload-accel)")
+    if plot is not None:
+        out.print(f"wrote {summary['figure']}")
 
 
 def _geometry_table(model: RobotModel) -> Table:

@@ -13,6 +13,7 @@ from armtwin.dynamics.algorithms import (
     gravity,
     inverse_dynamics,
     rnea,
+    tcp_acceleration,
     tcp_jacobian,
 )
 from armtwin.dynamics.inertia import LinkShape, THESIS_SHAPES, THESIS_TOTAL_MASS_KG, thesis_inertials
@@ -20,4 +21,4 @@ from armtwin.dynamics.model import STANDARD_GRAVITY, DynamicsModel, Payload, bui
 
 __all__ = ["DynamicsModel", "LinkShape", "Payload", "STANDARD_GRAVITY", "THESIS_SHAPES", "THESIS_TOTAL_MASS_KG",
            "aba", "build_dynamics", "coriolis_matrix", "crba", "forward_dynamics", "friction", "gravity",
-           "inverse_dynamics", "rnea", "set_payload", "tcp_jacobian", "thesis_inertials", "with_changes"]
+           "inverse_dynamics", "rnea", "set_payload", "tcp_acceleration", "tcp_jacobian", "thesis_inertials", "with_changes"]

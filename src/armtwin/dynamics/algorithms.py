@@ -115,6 +115,17 @@ def tcp_jacobian(dyn: DynamicsModel, data: pin.Data, J) -> np.ndarray:
     return pin.computeFrameJacobian(dyn.pin, data, q, dyn.tcp_frame, pin.LOCAL_WORLD_ALIGNED) @ D
 
 
+def tcp_acceleration(dyn: DynamicsModel, data: pin.Data, J, J_dot, J_ddot) -> np.ndarray:
+    """Linear acceleration (N, 3) of the TCP in WORLD, J_v·J̈ + J̇_v·J̇ (pinocchio's classical acceleration)."""
+    (Jb, Vb, Ab), single = _checked(J, J_dot, J_ddot)
+    model, frame = dyn.pin, dyn.tcp_frame
+    out = np.empty((len(Jb), 3))
+    for i, (q, v, a) in enumerate(zip(Jb @ D.T, Vb @ D.T, Ab @ D.T)):
+        pin.forwardKinematics(model, data, q, v, a)
+        out[i] = pin.getFrameClassicalAcceleration(model, data, frame, pin.LOCAL_WORLD_ALIGNED).linear
+    return out[0] if single else out
+
+
 def _wrench_torques(dyn, data, Jb, wrench):
     if wrench is None:
         return np.zeros_like(Jb)

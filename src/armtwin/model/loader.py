@@ -187,7 +187,7 @@ def _limits(f: _Fields, table: dict) -> Limits:
 
 def _drives(f: _Fields, table: dict) -> Drives:
     vectors = {}
-    for key, strictly in (("torque_limit_nm", True), ("armature_kgm2", False),
+    for key, strictly in (("torque_limit_nm", True), ("acceleration_deg_s2", True), ("armature_kgm2", False),
                           ("coulomb_nm", False), ("viscous_nms_rad", False)):
         v = f.vector(table, f"drives.{key}", 6)
         bad = np.flatnonzero(v <= 0 if strictly else v < 0)
@@ -196,7 +196,8 @@ def _drives(f: _Fields, table: dict) -> Drives:
             f.fail(f"drives.{key}[{i}]", f"{JOINT_NAMES[i]} must be {'positive' if strictly else 'zero or more'}, "
                                          f"got {v[i]}")
         vectors[key] = v
-    return Drives(torque_limit=vectors["torque_limit_nm"], armature=vectors["armature_kgm2"],
+    return Drives(torque_limit=vectors["torque_limit_nm"], acceleration=deg_to_rad(vectors["acceleration_deg_s2"]),
+                  armature=vectors["armature_kgm2"],
                   coulomb=vectors["coulomb_nm"], viscous=vectors["viscous_nms_rad"],
                   smoothing_velocity=float(deg_to_rad(f.number(table, "drives.smoothing_velocity_deg_s",
                                                                positive=True))),

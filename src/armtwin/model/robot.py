@@ -113,11 +113,13 @@ class LinkInertial:
 
 @dataclass(frozen=True)
 class Drives:
-    """Per-joint drive constants on the pendant joints: motor torque limits (N·m), reflected rotor inertia
-    (armature, kg·m², on the serial joint as pinocchio adds it), and friction τ_f = F_c·tanh(J̇/v_s) + F_v·J̇
-    (N·m, N·m·s/rad, rad/s). FANUC publishes none of these: the shipped values are assumptions."""
+    """Per-joint drive constants on the pendant joints: motor torque limits (N·m), joint acceleration limits
+    (rad/s²), reflected rotor inertia (armature, kg·m², on the serial joint as pinocchio adds it), and friction
+    τ_f = F_c·tanh(J̇/v_s) + F_v·J̇ (N·m, N·m·s/rad, rad/s). FANUC publishes none of these: the shipped values
+    are assumptions."""
 
     torque_limit: np.ndarray
+    acceleration: np.ndarray
     armature: np.ndarray
     coulomb: np.ndarray
     viscous: np.ndarray

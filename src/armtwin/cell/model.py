@@ -1,0 +1,121 @@
+"""Cell: the constants of a production cell, read from a TOML file (cells/*.toml).
+
+Positions are given as the TP program gives them, X Y Z (mm) W P R (deg) in the cell's user frame, and held
+here as WORLD poses (m) of the TCP. Every field is checked; a bad file raises RobotFileError naming the file
+and the field.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from armtwin.conventions import xyzwpr_to_pose
+from armtwin.errors import InputError, RobotFileError
+from armtwin.kinematics import Config
+from armtwin.model.loader import _Fields
+
+DEFAULT_CELL = "thesis_cell"
+
+
+@dataclass(frozen=True)
+class TransferSpec:
+    """The hot transfer: position names for pick, retreat, vias, approach and place, and the TP program's
+    own motion for it (J % and L mm/sec) and the thesis's point interval (s)."""
+
+    pick: str
+    retreat: str | None
+    vias: tuple[str, ...]
+    approach: str | None
+    place: str
+    tp_joint_percent: float
+    tp_linear_mm_s: float
+    thesis_point_interval_s: float
+
+    @property
+    def names(self) -> list[str]:
+        """Every position on the way, in order."""
+        return [self.pick, *([self.retreat] if self.retreat else []), *self.vias,
+                *([self.approach] if self.approach else []), self.place]
+
+
+@dataclass(frozen=True)
+class Cell:
+    """A cell: its robot and tool names, user frame, CONFIG, the charge, named positions (WORLD TCP poses)."""
+
+    name: str
+    title: str
+    robot: str
+    tool: str
+    T_uframe: np.ndarray
+    config: Config
+    charge_kg: float
+    charge_accel_limit: float
+    positions: dict[str, np.ndarray]
+    transfer: TransferSpec
+    source: str = ""
+
+    def pose(self, name: str) -> np.ndarray:
+        if name not in self.positions:
+            raise KeyError(f"cell {self.name} has no position {name!r} (known: {', '.join(self.positions)})")
+        return self.positions[name]
+
+
+def builtin_cells() -> list[str]:
+    """Names of the cell files shipped in the package."""
+    folder = resources.files("armtwin") / "cells"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def load_cell(name_or_path: str | Path | None = None) -> Cell:
+    """A built-in cell by name (default: the thesis's) or a cell file by path."""
+    name = DEFAULT_CELL if name_or_path is None else str(name_or_path)
+    if name in builtin_cells():
+        text = (resources.files("armtwin") / "cells" / f"{name}.toml").read_text(encoding="utf-8")
+        return parse_cell(text, f"{name}.toml")
+    path = Path(name)
+    if not path.is_file():
+        raise RobotFileError(name, "file", f"no such cell file, and not a built-in cell ({', '.join(builtin_cells())})")
+    return parse_cell(path.read_text(encoding="utf-8"), str(path))
+
+
+def parse_cell(text: str, source: str = "<cell>") -> Cell:
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise RobotFileError(source, "syntax", f"not valid TOML: {exc}") from None
+    f = _Fields(source)
+    cell = f.table(data, "cell")
+    charge = f.table(data, "charge")
+    T_uframe = xyzwpr_to_pose(f.vector(cell, "cell.uframe_xyzwpr", 6))
+    positions = {key: T_uframe @ xyzwpr_to_pose(f.vector(data["positions"], f"positions.{key}", 6))
+                 for key in f.table(data, "positions")}
+    try:
+        config = Config.parse(f.string(cell, "cell.config"))
+    except InputError as exc:
+        raise RobotFileError(source, "cell.config", str(exc)) from None
+    table = f.table(data, "transfer")
+    vias = table.get("vias", [])
+    if not isinstance(vias, list) or not all(isinstance(v, str) for v in vias):
+        f.fail("transfer.vias", "expected a list of position names")
+    spec = TransferSpec(
+        pick=f.string(table, "transfer.pick"),
+        retreat=f.string(table, "transfer.retreat") if "retreat" in table else None,
+        vias=tuple(vias),
+        approach=f.string(table, "transfer.approach") if "approach" in table else None,
+        place=f.string(table, "transfer.place"),
+        tp_joint_percent=f.number(table, "transfer.tp_joint_percent", positive=True),
+        tp_linear_mm_s=f.number(table, "transfer.tp_linear_mm_s", positive=True),
+        thesis_point_interval_s=f.number(table, "transfer.thesis_point_interval_s", positive=True))
+    for name in spec.names:
+        if name not in positions:
+            f.fail("transfer", f"position {name!r} is not in [positions]")
+    return Cell(name=f.string(cell, "cell.name"), title=f.string(cell, "cell.title"), robot=f.string(cell, "cell.robot"),
+                tool=f.string(cell, "cell.tool"), T_uframe=T_uframe, config=config,
+                charge_kg=f.number(charge, "charge.mass_kg", nonnegative=True),
+                charge_accel_limit=f.number(charge, "charge.accel_limit_m_s2", positive=True),
+                positions=positions, transfer=spec, source=source)

@@ -1,0 +1,95 @@
+"""The hot transfer, oven buffer to press: the fastest motion the charge survives, against two baselines.
+
+- armtwin: the program's path (straight retreat and approach, joint-space passage through the vias), timed by
+  TOPP-RA under the joint speed, acceleration and torque limits and the charge's acceleration limit.
+- the TP program's own motion: J at 80 % FINE through the vias, L at 1500 mm/sec FINE in (FANUC semantics,
+  trajectory/program.py);
+- the thesis's: a new set point every 2 s for each position (its §5.5; drawn as a quintic per interval, the
+  interpolation it later applied).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from armtwin.cell.model import Cell
+from armtwin.dynamics import Payload, build_dynamics
+from armtwin.kinematics import fk, ik_batch
+from armtwin.model.loader import load_robot
+from armtwin.trajectory import Trajectory, concatenate, quintic, times
+from armtwin.trajectory.cartesian import LinearSpeed
+from armtwin.trajectory.feasibility import feasibility
+from armtwin.trajectory.program import Move, plan_program
+from armtwin.trajectory.topp import Limits, time_optimal
+from armtwin.trajectory.transfer import line_deviation, transfer_waypoints
+
+
+@dataclass(frozen=True)
+class TransferPlan:
+    """The three motions and their reports."""
+
+    optimal: Trajectory
+    tp: Trajectory
+    thesis: Trajectory
+    summary: dict
+
+
+def plan_hot_transfer(cell: Cell, payload_accel_limit: float | None = None, charge_kg: float | None = None,
+                      rate_hz: float = 1000.0) -> TransferPlan:
+    """Plan the cell's transfer; the limit and the charge default to the cell file's (assumed) values."""
+    robot = load_robot(cell.robot)
+    tool = robot.tool(cell.tool)
+    limit = cell.charge_accel_limit if payload_accel_limit is None else float(payload_accel_limit)
+    mass = cell.charge_kg if charge_kg is None else float(charge_kg)
+    dyn = build_dynamics(robot, tool, Payload(mass, tool.T_flange_tcp[:3, 3] if tool is not None else np.zeros(3)))
+    spec = cell.transfer
+    pick, place = cell.pose(spec.pick), cell.pose(spec.place)
+    retreat = cell.pose(spec.retreat) if spec.retreat else None
+    approach = cell.pose(spec.approach) if spec.approach else None
+    vias = [cell.pose(name) for name in spec.vias]
+    waypoints = transfer_waypoints(robot, tool, pick, place, cell.config, retreat, vias, approach)
+    optimal = time_optimal(dyn, waypoints, Limits(payload_accel=limit), rate_hz=rate_hz)
+
+    start = waypoints[0]
+    moves = []
+    for name in spec.names[1:]:
+        linear = name in (spec.approach, spec.place) and spec.approach is not None
+        moves.append(Move("L", cell.pose(name), LinearSpeed.mm_s(spec.tp_linear_mm_s), label=name) if linear
+                     else Move("J", cell.pose(name), spec.tp_joint_percent, label=name))
+    tp = plan_program(robot, tool, start, moves, rate_hz).trajectory
+
+    joints = [start]
+    for name in spec.names[1:]:
+        J, _ = ik_batch(robot, cell.pose(name)[None], near=joints[-1], tool=tool, config=cell.config)
+        joints.append(J[0])
+    interval = spec.thesis_point_interval_s
+    t = times(interval, rate_hz)
+    thesis = concatenate([Trajectory(t, *quintic(a, b, interval, t)) for a, b in zip(joints[:-1], joints[1:])])
+
+    reports = {name: feasibility(dyn, traj, limit) for name, traj in (("optimal", optimal), ("tp", tp), ("thesis", thesis))}
+    deviation = 0.0
+    if approach is not None:
+        near_place = optimal.J[-int(0.5 * len(optimal.J)):]
+        p_end = np.linalg.norm(approach[:3, 3] - place[:3, 3])
+        keep = np.linalg.norm(fk(robot, near_place, tool)[:, :3, 3] - place[:3, 3], axis=1) <= p_end + 1e-9
+        deviation = line_deviation(robot, tool, near_place[keep], approach, place)
+    summary = {
+        "duration_s": optimal.duration,
+        "baseline_tp_s": tp.duration,
+        "baseline_thesis_s": thesis.duration,
+        "peak_payload_accel": reports["optimal"]["peak_payload_accel"],
+        "payload_accel_limit": limit,
+        "feasible": reports["optimal"]["feasible"],
+        "charge_kg": mass,
+        "baseline_tp_peak_payload_accel": reports["tp"]["peak_payload_accel"],
+        "baseline_thesis_peak_payload_accel": reports["thesis"]["peak_payload_accel"],
+        "baseline_tp_feasible": reports["tp"]["feasible"],
+        "baseline_thesis_feasible": reports["thesis"]["feasible"],
+        "approach_line_deviation_mm": deviation * 1000.0,
+        "positions": spec.names,
+        "report": reports["optimal"],
+    }
+    return TransferPlan(optimal, tp, thesis, summary)
+

@@ -1,0 +1,208 @@
+"""Time-optimal path parametrisation (TOPP-RA, Pham & Pham 2018, via toppra) under joint speed, acceleration
+and torque limits, and a limit on the charge's linear acceleration: the thesis's "fast, but no material lost".
+
+Along a geometric path J(s), with x = ṡ² and u = s̈, J̇ = J'·ṡ and J̈ = J'·u + J''·x, so
+- the torque τ = M·J̈ + C·J̇ + G = a_τ·u + b_τ·x + c_τ with a_τ = RNEA(J, 0, J') − G, b_τ = RNEA(J, J', J'') − G,
+  c_τ = G (the motors' limits are lowered by the friction at full speed, which is not quadratic in ṡ);
+- the TCP's linear acceleration a = J_v·J̈ + J̇_v·J̇ = a_p·u + b_p·x, with a_p the TCP acceleration for (J, 0, J')
+  and b_p for (J, J', J'') (the classical acceleration, pinocchio);
+and both are linear in (u, x), which is what TOPP-RA needs; |a| ≤ A becomes a polygon in the plane in which
+a can lie at each grid point (PayloadAccelerationConstraint).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import toppra
+import toppra.algorithm
+import toppra.constraint
+from toppra.constraint import canlinear_colloc_to_interpolate
+
+from armtwin.conventions import serial_rate_map
+from armtwin.dynamics import DynamicsModel, gravity, rnea, tcp_acceleration
+from armtwin.errors import InputError
+from armtwin.trajectory.trajectory import DEFAULT_RATE_HZ, Trajectory, times
+
+D = serial_rate_map()
+
+
+class TorqueConstraint(toppra.constraint.LinearConstraint):
+    """|τ_J| ≤ τ_max − (F_c + F_v·v_max) on the pendant joints, with τ from the armtwin dynamics."""
+
+    def __init__(self, dyn: DynamicsModel, scale: float = 1.0):
+        super().__init__()
+        self.discretization_type = toppra.constraint.DiscretizationType.Interpolation
+        self.dyn, self.data = dyn, dyn.create_data()
+        drives = dyn.drives
+        bound = scale * (drives.torque_limit - drives.coulomb - drives.viscous * dyn.robot.limits.speed)
+        if np.any(bound <= 0):
+            raise InputError("friction at full speed uses up a motor's whole torque: no torque left to move")
+        self.identical = True
+        self.F = np.vstack([np.eye(6), -np.eye(6)])
+        self.g = np.concatenate([bound, bound])
+
+    def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
+        J, Js, Jss = path(gridpoints), path(gridpoints, 1), path(gridpoints, 2)
+        zero = np.zeros_like(J)
+        G = gravity(self.dyn, self.data, J)
+        a = rnea(self.dyn, self.data, J, zero, Js) - G
+        b = rnea(self.dyn, self.data, J, Js, Jss) - G
+        return canlinear_colloc_to_interpolate(a, b, G, self.F, self.g, None, None, gridpoints, identical=True)
+
+
+class PayloadAccelerationConstraint(toppra.constraint.LinearConstraint):
+    """|a_TCP| ≤ limit (m/s²) for the charge held at the TCP.
+
+    At each grid point a = a_p·u + b_p·x lies in the plane spanned by a_p and b_p, so |a| ≤ A is the polygon
+    d_j·a ≤ A·cos(π/k) over k directions d_j evenly spread in that plane: never above A, and within
+    1 − cos(π/k) (0.5 % for k = 32) of it."""
+
+    def __init__(self, dyn: DynamicsModel, limit: float, sides: int = 32):
+        super().__init__()
+        if not (np.isfinite(limit) and limit > 0):
+            raise InputError(f"the payload acceleration limit must be positive (m/s²), got {limit}")
+        self.discretization_type = toppra.constraint.DiscretizationType.Interpolation
+        self.dyn, self.data, self.limit = dyn, dyn.create_data(), float(limit)
+        self.angles = 2.0 * np.pi * np.arange(sides) / sides
+        self.bound = self.limit * np.cos(np.pi / sides)
+
+    def _plane_directions(self, a_p: np.ndarray, b_p: np.ndarray) -> np.ndarray:
+        """(N, k, 3): k unit directions in span(a_p, b_p) at each grid point."""
+        e1 = a_p / np.maximum(np.linalg.norm(a_p, axis=1, keepdims=True), 1e-300)
+        rest = b_p - np.sum(b_p * e1, axis=1, keepdims=True) * e1
+        size = np.linalg.norm(rest, axis=1, keepdims=True)
+        fallback = np.cross(e1, np.array([0.0, 0.0, 1.0]))
+        fallback[np.linalg.norm(fallback, axis=1) < 1e-6] = [1.0, 0.0, 0.0]
+        e2 = np.where(size > 1e-12, rest / np.maximum(size, 1e-300), fallback / np.linalg.norm(fallback, axis=1, keepdims=True))
+        c, s = np.cos(self.angles), np.sin(self.angles)
+        return c[None, :, None] * e1[:, None, :] + s[None, :, None] * e2[:, None, :]
+
+    def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
+        J, Js, Jss = path(gridpoints), path(gridpoints, 1), path(gridpoints, 2)
+        zero = np.zeros_like(J)
+        a = tcp_acceleration(self.dyn, self.data, J, zero, Js)
+        b = tcp_acceleration(self.dyn, self.data, J, Js, Jss)
+        F = self._plane_directions(a, b)
+        return canlinear_colloc_to_interpolate(a, b, np.zeros_like(a), F, np.full(F.shape[:2], self.bound), None,
+                                               None, gridpoints)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What bounds a time-optimal motion: fractions of the datasheet speeds, of the assumed joint
+    accelerations and of the motor torques (margin below 1 keeps sampled peaks under the limits between the
+    grid points), and the charge's acceleration limit (m/s², None: no limit)."""
+
+    speed_scale: float = 1.0
+    accel_scale: float = 1.0
+    torque_scale: float = 1.0
+    payload_accel: float | None = None
+    margin: float = 0.995
+
+
+@dataclass(frozen=True)
+class TimeLaw:
+    """s(t) with constant s̈ on each grid interval (TOPP-RA's solution): grid s_i, speeds ṡ_i, accelerations
+    u_i, and the times t_i at the grid points, t_(i+1) − t_i = 2Δs/(ṡ_i + ṡ_(i+1))."""
+
+    s: np.ndarray
+    s_dot: np.ndarray
+    u: np.ndarray
+    t: np.ndarray
+
+    @classmethod
+    def of(cls, grid, s_dot, u) -> "TimeLaw":
+        s_dot = np.maximum(np.asarray(s_dot, dtype=float), 0.0)
+        dt = 2.0 * np.diff(grid) / np.maximum(s_dot[:-1] + s_dot[1:], 1e-300)
+        return cls(np.asarray(grid, dtype=float), s_dot, np.asarray(u, dtype=float), np.concatenate([[0.0], np.cumsum(dt)]))
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1])
+
+    def __call__(self, t):
+        """s, ṡ, s̈ at times t."""
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+        i = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.u) - 1)
+        tau = t - self.t[i]
+        u = self.u[i]
+        return (np.minimum(self.s[i] + self.s_dot[i] * tau + 0.5 * u * tau ** 2, self.s[-1]),
+                np.maximum(self.s_dot[i] + u * tau, 0.0), u)
+
+
+def time_optimal(dyn: DynamicsModel, waypoints: np.ndarray, limits: Limits = Limits(), gridpoints: int | None = None,
+                 rate_hz: float = DEFAULT_RATE_HZ, path_parameter: np.ndarray | None = None) -> Trajectory:
+    """The fastest motion through `waypoints` (K, 6) pendant joints along their cubic spline, starting and
+    ending at rest, within `limits`; sampled at `rate_hz`. The grid has `gridpoints` uniform intervals (default
+    200; with more than 10 waypoints, the default grid also holds every knot of the spline and the midpoints
+    between them, so that densely sampled parts of the path are resolved).
+
+    TOPP-RA meets the limits at its grid points; between them a limit can be passed by a little. The result is
+    checked at the grid points and midway between them, and slowed uniformly in time (t → k·t divides speeds by
+    k and accelerations by k²) until every limit holds there."""
+    waypoints = np.asarray(waypoints, dtype=float)
+    if waypoints.ndim != 2 or waypoints.shape[1] != 6 or len(waypoints) < 2 or not np.all(np.isfinite(waypoints)):
+        raise InputError("waypoints must be a finite (K, 6) array with K >= 2")
+    if path_parameter is None:
+        steps = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
+        if np.any(steps < 1e-12):
+            raise InputError("two consecutive waypoints coincide")
+        path_parameter = np.concatenate([[0.0], np.cumsum(steps)])
+    path = toppra.SplineInterpolator(path_parameter, waypoints)
+    robot, m = dyn.robot, limits.margin
+    v = limits.speed_scale * robot.limits.speed
+    a = limits.accel_scale * robot.drives.acceleration
+    torque = TorqueConstraint(dyn, m * limits.torque_scale)
+    constraints = [toppra.constraint.JointVelocityConstraint(np.stack([-m * v, m * v], axis=1)),
+                   toppra.constraint.JointAccelerationConstraint(np.stack([-m * a, m * a], axis=1)), torque]
+    payload = None
+    if limits.payload_accel is not None:
+        payload = PayloadAccelerationConstraint(dyn, m * limits.payload_accel)
+        constraints.append(payload)
+    grid = np.linspace(0.0, path.duration, (gridpoints or 200) + 1)
+    if gridpoints is None and len(waypoints) > 10:
+        knots = np.concatenate([path_parameter, 0.5 * (path_parameter[1:] + path_parameter[:-1])])
+        grid = np.unique(np.concatenate([grid, knots]))
+    solver = toppra.algorithm.TOPPRA(constraints, path, gridpoints=grid)
+    u, s_dot, _ = solver.compute_parameterization(0.0, 0.0)[:3]
+    if u is None or s_dot is None or not np.all(np.isfinite(s_dot)):
+        raise InputError("no motion along this path meets the limits (TOPP-RA found the path infeasible)")
+    law = TimeLaw.of(grid, s_dot, u)
+    inside = law.t[:-1, None] + np.diff(law.t)[:, None] * np.array([0.0, 0.25, 0.5, 0.75, 1.0 - 1e-9])
+    k = max(_slowdown_kinematic(path, law, times(law.duration, rate_hz), v, a),
+            _slowdown_dynamic(dyn, path, law, inside.ravel(), torque, payload, payload and payload.limit))
+    t = times(k * law.duration, rate_hz)
+    s, sd, sdd = law(t / k)
+    sd, sdd = sd / k, sdd / k ** 2
+    Js = path(s, 1)
+    return Trajectory(t, path(s), Js * sd[:, None], path(s, 2) * sd[:, None] ** 2 + Js * sdd[:, None])
+
+
+def _derivatives(path, law, t):
+    s, sd, sdd = law(t)
+    Js = path(s, 1)
+    return path(s), Js * sd[:, None], path(s, 2) * sd[:, None] ** 2 + Js * sdd[:, None]
+
+
+def _slowdown_kinematic(path, law, t, v, a) -> float:
+    """The smallest k >= 1 for which the motion timed t → k·t keeps the joint speed and acceleration limits
+    at the times t (speeds scale by 1/k, accelerations by 1/k²)."""
+    _, J_dot, J_ddot = _derivatives(path, law, t)
+    return float(np.sqrt(max(1.0, float(np.max(np.abs(J_dot) / v)) ** 2, float(np.max(np.abs(J_ddot) / a)))))
+
+
+def _slowdown_dynamic(dyn, path, law, t, torque, payload, payload_limit) -> float:
+    """The same for the motor torques (the gravity part does not scale) and the charge's acceleration."""
+    J, J_dot, J_ddot = _derivatives(path, law, t)
+    G = gravity(dyn, torque.data, J)
+    if np.any(np.abs(G) >= torque.g[:6]):
+        raise InputError("the motors cannot even hold the arm still somewhere on this path")
+    moving = rnea(dyn, torque.data, J, J_dot, J_ddot) - G  # scales by 1/k²; gravity does not
+    room = torque.g[:6] - np.sign(moving) * G  # −g ≤ moving/k² + G ≤ g
+    k2 = max(1.0, float(np.max(np.abs(moving) / room)))
+    if payload is not None:
+        accel = np.linalg.norm(tcp_acceleration(dyn, payload.data, J, J_dot, J_ddot), axis=1)
+        k2 = max(k2, float(np.max(accel)) / payload_limit)
+    return float(np.sqrt(k2))
