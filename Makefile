@@ -29,6 +29,7 @@ test: $(STAMP)
 bench: $(BENCH_STAMP)
 	$(BENCH_VENV)/bin/python benchmarks/ik.py
 	$(BENCH_VENV)/bin/python benchmarks/simulate.py
+	$(BENCH_VENV)/bin/python benchmarks/trajectory.py
 
 clean:
 	rm -rf $(VENV) $(BENCH_VENV) out

@@ -1,8 +1,9 @@
-"""The thesis's §4.5 and chapter 5 walked through: dynamics, both controllers, the scenarios, robustness.
+"""The thesis's §4.5 and chapter 5 walked through: dynamics, both controllers, the scenarios, robustness,
+and the hot transfer.
 
 It runs computed-torque and workspace control on the point-to-point and 3-D path inputs, prints the metrics
 beside the thesis's figures, and writes PNGs in the style of its figs. 5.4–5.14, a collapse run, a mismatch
-study and the gravity-load map.
+study, the gravity-load map, and the oven-to-press transfer against the TP program and the thesis.
 """
 
 from __future__ import annotations
@@ -13,6 +14,9 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from armtwin.cell import load_cell
+from armtwin.cell.transfer import plan_hot_transfer
+from armtwin.cli.views import transfer_figure, transfer_table
 from armtwin.dynamics import build_dynamics, gravity, thesis_inertials
 from armtwin.model.robot import JOINT_NAMES, RobotModel
 from armtwin.report import control_figures as cf
@@ -89,4 +93,12 @@ def run_control_demo(model: RobotModel, folder: Path, console: Console) -> list[
     console.print(f"the TCP falls {m['tcp_drop_mm']:.0f} mm in 0.5 s; peak TCP acceleration "
                   f"{m['peak_tcp_accel_m_s2']:.1f} m/s²")
     figures.append(cf.xyz_tracking_figure(log, folder / "collapse_xyz.png", "collapse: TCP against where it was held"))
+
+    console.rule("the hot transfer, oven buffer to press: fast, and gentle on the charge (thesis §1.3)")
+    cell = load_cell()
+    plan = plan_hot_transfer(cell)
+    console.print(transfer_table(cell.title, plan.summary))
+    console.print(f"charge {plan.summary['charge_kg']:g} kg, acceleration limit {plan.summary['payload_accel_limit']:g} "
+                  "m/s² (assumptions, in the cell file)")
+    figures.append(transfer_figure(cell, plan, folder))
     return figures

@@ -18,6 +18,7 @@ from rich.console import Console
 from rich.table import Table
 
 from armtwin.cli import parse
+from armtwin.cli.views import transfer_figure, transfer_table
 from armtwin.conventions import pose_to_xyzwpr, rad_to_deg
 from armtwin.errors import ArmtwinError, InputError
 from armtwin.kinematics import config_of, fk, ik
@@ -386,31 +387,13 @@ def plan_transfer(
     plan = plan_hot_transfer(the_cell, payload_accel, charge)
     summary = plan.summary
     if plot is not None:
-        from armtwin.dynamics import Payload, build_dynamics
-        from armtwin.report.trajectory_figures import motion_figure
-
-        model = load_robot(the_cell.robot)
-        tool_model = model.tool(the_cell.tool)
-        dyn = build_dynamics(model, tool_model, Payload(summary["charge_kg"], tool_model.T_flange_tcp[:3, 3]))
-        summary["figure"] = str(motion_figure(dyn, {"armtwin": plan.optimal, "TP program": plan.tp,
-                                                    "thesis 2 s points": plan.thesis},
-                                              plot / "hot_transfer.png", "hot transfer " + " → ".join(summary["positions"]),
-                                              summary["payload_accel_limit"]))
+        summary["figure"] = str(transfer_figure(the_cell, plan, plot))
     if as_json:
         print(json.dumps(summary))
         return
-    table = Table(title=f"{the_cell.title}: hot transfer {' → '.join(summary['positions'])}")
-    for name in ("motion", "duration s", "peak charge accel m/s²", "within the charge limit"):
-        table.add_column(name, justify="right")
-    limit = summary["payload_accel_limit"]
-    table.add_row("armtwin (TOPP-RA)", f"{summary['duration_s']:.3f}", f"{summary['peak_payload_accel']:.2f}",
-                  "yes" if summary["feasible"] else "NO")
-    table.add_row("TP program (J 80 % FINE, L 1500 mm/sec FINE)", f"{summary['baseline_tp_s']:.3f}",
-                  f"{summary['baseline_tp_peak_payload_accel']:.2f}", "yes" if summary["baseline_tp_feasible"] else "NO")
-    table.add_row("thesis (a point every 2 s)", f"{summary['baseline_thesis_s']:.3f}",
-                  f"{summary['baseline_thesis_peak_payload_accel']:.2f}", "yes" if summary["baseline_thesis_feasible"] else "NO")
-    out.print(table)
-    out.print(f"charge {summary['charge_kg']:g} kg, acceleration limit {limit:g} m/s² (an assumption; --payload-accel)")
+    out.print(transfer_table(the_cell.title, summary))
+    out.print(f"charge {summary['charge_kg']:g} kg, acceleration limit {summary['payload_accel_limit']:g} m/s² "
+              "(an assumption; --payload-accel)")
     if plot is not None:
         out.print(f"wrote {summary['figure']}")
 

@@ -170,7 +170,7 @@ def time_optimal(dyn: DynamicsModel, waypoints: np.ndarray, limits: Limits = Lim
     if u is None or s_dot is None or not np.all(np.isfinite(s_dot)):
         raise InputError("no motion along this path meets the limits (TOPP-RA found the path infeasible)")
     law = TimeLaw.of(grid, s_dot, u)
-    inside = law.t[:-1, None] + np.diff(law.t)[:, None] * np.array([0.0, 0.25, 0.5, 0.75, 1.0 - 1e-9])
+    inside = law.t[:-1, None] + np.diff(law.t)[:, None] * np.array([0.0, 0.5, 1.0 - 1e-9])
     k = max(_slowdown_kinematic(path, law, times(law.duration, rate_hz), v, a),
             _slowdown_dynamic(dyn, path, law, inside.ravel(), torque, payload, payload and payload.limit))
     t = times(k * law.duration, rate_hz)

@@ -1,0 +1,37 @@
+"""Tables and figures that more than one command prints or writes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rich.table import Table
+
+from armtwin.dynamics import Payload, build_dynamics
+from armtwin.model import load_robot
+
+
+def transfer_table(title: str, summary: dict) -> Table:
+    """The hot transfer against its two baselines."""
+    table = Table(title=f"{title}: hot transfer {' → '.join(summary['positions'])}")
+    for name in ("motion", "duration s", "peak charge accel m/s²", "within the charge limit"):
+        table.add_column(name, justify="right")
+    rows = (("armtwin (TOPP-RA)", "duration_s", "peak_payload_accel", "feasible"),
+            ("TP program (J 80 % FINE, L 1500 mm/sec FINE)", "baseline_tp_s", "baseline_tp_peak_payload_accel",
+             "baseline_tp_feasible"),
+            ("thesis (a point every 2 s)", "baseline_thesis_s", "baseline_thesis_peak_payload_accel",
+             "baseline_thesis_feasible"))
+    for label, duration, accel, ok in rows:
+        table.add_row(label, f"{summary[duration]:.3f}", f"{summary[accel]:.2f}", "yes" if summary[ok] else "NO")
+    return table
+
+
+def transfer_figure(cell, plan, folder: Path) -> Path:
+    """q, TCP speed and charge acceleration of the three transfers (report/trajectory_figures.py)."""
+    from armtwin.report.trajectory_figures import motion_figure
+
+    robot = load_robot(cell.robot)
+    tool = robot.tool(cell.tool)
+    dyn = build_dynamics(robot, tool, Payload(plan.summary["charge_kg"], tool.T_flange_tcp[:3, 3]))
+    return motion_figure(dyn, {"armtwin": plan.optimal, "TP program": plan.tp, "thesis 2 s points": plan.thesis},
+                         folder / "hot_transfer.png", "hot transfer " + " → ".join(plan.summary["positions"]),
+                         plan.summary["payload_accel_limit"])
