@@ -195,3 +195,16 @@ def test_hot_transfer_beats_both_baselines_within_the_charge_limit():
     assert s["approach_line_deviation_mm"] < 0.01
     gentle = plan_hot_transfer(load_cell(), payload_accel_limit=2.0).summary
     assert gentle["duration_s"] > s["duration_s"] and gentle["feasible"]
+
+
+def test_a_planned_transfer_feeds_the_simulator(ic):
+    from armtwin.control import ComputedTorque, second_order_gains
+    from armtwin.simulation import joint_reference, metrics, simulate
+
+    plan = plan_hot_transfer(load_cell())
+    robot_tool = ic.tool("gripper")
+    plant = build_dynamics(ic, robot_tool, Payload(5.0, robot_tool.T_flange_tcp[:3, 3]))
+    traj = plan.optimal
+    reference = joint_reference(ic, robot_tool, traj.t, traj.J, traj.J_dot, traj.J_ddot)
+    m = metrics(simulate(plant, ComputedTorque(plant, second_order_gains(12.0)), reference))
+    assert m["max_error_mm"] < 1.0 and m["max_torque_ratio"] < 1.0
