@@ -9,23 +9,15 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 
 import numpy as np
+
+from common import best_time, print_table
 
 from armtwin import load_robot
 from armtwin.conventions import pendant_to_serial, serial_to_pendant
 from armtwin.kinematics import faceplate, fk, ik, ik_branches
 
-
-def best_time(fn, repeats: int) -> float:
-    """Smallest wall time (s) of `repeats` calls."""
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def peer_robot(model):
@@ -78,7 +70,7 @@ def main() -> int:
     if args.json:
         print(json.dumps(result))
     else:
-        _table(result)
+        print_table("armtwin IK/FK speed against py-opw-kinematics, same poses, same run (best of repeats)", result, 1)
     return 0
 
 
@@ -121,18 +113,6 @@ def _peer(model, J, T, ours, single_poses, args) -> dict:
             "peer_single_us": single_s * 1e6,
             "peer_fk_batch_ns_per_pose": fk_s / len(T) * 1e9,
             "peer_branches_found_by_armtwin": float(matched[finite].mean())}
-
-
-def _table(result: dict) -> None:
-    from rich.console import Console
-    from rich.table import Table
-
-    table = Table(title="armtwin IK/FK speed against py-opw-kinematics, same poses, same run (best of repeats)")
-    table.add_column("measure")
-    table.add_column("value", justify="right")
-    for key, value in result.items():
-        table.add_row(key, f"{value:.1f}" if isinstance(value, float) else str(value))
-    Console(width=120).print(table)
 
 
 if __name__ == "__main__":

@@ -14,10 +14,11 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 
 import numpy as np
 import pinocchio as pin
+
+from common import best_time, print_table
 
 from armtwin import load_robot
 from armtwin.control import ComputedTorque, Workspace, second_order_gains
@@ -28,15 +29,6 @@ from armtwin.simulation import Path3D, path3d, simulate
 D = serial_rate_map()
 SIMULATED_S = 32.0
 
-
-def best_time(fn, repeats: int) -> float:
-    """Smallest wall time (s) of `repeats` calls."""
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def floor_computed_torque(dyn, reference, kp, kv):
@@ -135,20 +127,8 @@ def main() -> int:
     if args.json:
         print(json.dumps(result))
     else:
-        _table(result)
+        print_table("armtwin simulation and dynamics speed against plain pinocchio, same run (best of repeats)", result)
     return 0
-
-
-def _table(result: dict) -> None:
-    from rich.console import Console
-    from rich.table import Table
-
-    table = Table(title="armtwin simulation and dynamics speed against plain pinocchio, same run (best of repeats)")
-    table.add_column("measure")
-    table.add_column("value", justify="right")
-    for key, value in result.items():
-        table.add_row(key, f"{value:.2f}" if isinstance(value, float) else str(value))
-    Console(width=120).print(table)
 
 
 if __name__ == "__main__":

@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 
 import numpy as np
 import toppra
@@ -18,19 +17,12 @@ import toppra.algorithm
 import toppra.constraint
 from ruckig import InputParameter, Ruckig, Trajectory as RuckigTrajectory
 
+from common import best_time, print_table
+
 from armtwin import load_robot
 from armtwin.dynamics import Payload, build_dynamics
 from armtwin.trajectory import Limits, synchronized_profile, time_optimal
 
-
-def best_time(fn, repeats: int) -> float:
-    """Smallest wall time (s) of `repeats` calls."""
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def toppra_alone(robot, waypoints):
@@ -79,15 +71,7 @@ def main() -> int:
     if args.json:
         print(json.dumps(result))
     else:
-        from rich.console import Console
-        from rich.table import Table
-
-        table = Table(title="armtwin planning speed against toppra alone and ruckig, same run (best of repeats)")
-        table.add_column("measure")
-        table.add_column("value", justify="right")
-        for key, value in result.items():
-            table.add_row(key, f"{value:.3f}")
-        Console(width=120).print(table)
+        print_table("armtwin planning speed against toppra alone and ruckig, same run (best of repeats)", result, 3)
     return 0
 
 

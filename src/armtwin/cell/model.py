@@ -7,7 +7,6 @@ and the field.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -17,7 +16,7 @@ import numpy as np
 from armtwin.conventions import xyzwpr_to_pose
 from armtwin.errors import InputError, RobotFileError
 from armtwin.kinematics import Config
-from armtwin.model.loader import _Fields
+from armtwin.model.loader import Fields, read_toml
 
 DEFAULT_CELL = "thesis_cell"
 
@@ -84,11 +83,8 @@ def load_cell(name_or_path: str | Path | None = None) -> Cell:
 
 
 def parse_cell(text: str, source: str = "<cell>") -> Cell:
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise RobotFileError(source, "syntax", f"not valid TOML: {exc}") from None
-    f = _Fields(source)
+    data = read_toml(text, source)
+    f = Fields(source)
     cell = f.table(data, "cell")
     charge = f.table(data, "charge")
     T_uframe = xyzwpr_to_pose(f.vector(cell, "cell.uframe_xyzwpr", 6))

@@ -56,13 +56,18 @@ def load_robot(name_or_path: str | Path | None = None) -> RobotModel:
     return parse_robot(path.read_text(encoding="utf-8"), source=str(path))
 
 
-def parse_robot(text: str, source: str = "<robot>") -> RobotModel:
-    """Parse and validate the text of a robot file."""
+def read_toml(text: str, source: str) -> dict:
+    """The tables of a TOML text, or a RobotFileError that names the file."""
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise RobotFileError(source, "syntax", f"not valid TOML: {exc}") from None
-    f = _Fields(source)
+
+
+def parse_robot(text: str, source: str = "<robot>") -> RobotModel:
+    """Parse and validate the text of a robot file."""
+    data = read_toml(text, source)
+    f = Fields(source)
     robot = f.table(data, "robot")
     name = f.string(robot, "robot.name")
     geometry = _geometry(f, f.table(data, "geometry"))
@@ -93,7 +98,7 @@ def parse_robot(text: str, source: str = "<robot>") -> RobotModel:
     )
 
 
-class _Fields:
+class Fields:
     """Typed field access that names the field in every error."""
 
     def __init__(self, source: str):
@@ -144,7 +149,7 @@ class _Fields:
         return np.array(value, dtype=float)
 
 
-def _geometry(f: _Fields, table: dict) -> Geometry:
+def _geometry(f: Fields, table: dict) -> Geometry:
     values = {attr: f.number(table, f"geometry.{key}", nonnegative=True) for key, attr in GEOMETRY_KEYS.items()}
     for key in ("upper_arm_m", "forearm_m"):
         if values[GEOMETRY_KEYS[key]] == 0:
@@ -152,7 +157,7 @@ def _geometry(f: _Fields, table: dict) -> Geometry:
     return Geometry(**values)
 
 
-def _limits(f: _Fields, table: dict) -> Limits:
+def _limits(f: Fields, table: dict) -> Limits:
     lower = f.vector(table, "limits.lower_deg", 6)
     upper = f.vector(table, "limits.upper_deg", 6)
     for i, joint in enumerate(JOINT_NAMES):
@@ -185,7 +190,7 @@ def _limits(f: _Fields, table: dict) -> Limits:
                   coupled=tuple(coupled))
 
 
-def _drives(f: _Fields, table: dict) -> Drives:
+def _drives(f: Fields, table: dict) -> Drives:
     vectors = {}
     for key, strictly in (("torque_limit_nm", True), ("acceleration_deg_s2", True), ("armature_kgm2", False),
                           ("coulomb_nm", False), ("viscous_nms_rad", False)):
@@ -204,7 +209,7 @@ def _drives(f: _Fields, table: dict) -> Drives:
                   source=str(table.get("source", "assumed")))
 
 
-def _tool(f: _Fields, name: str, table) -> Tool:
+def _tool(f: Fields, name: str, table) -> Tool:
     where = f"tools.{name}"
     if not isinstance(table, dict):
         f.fail(where, "expected a table")
@@ -219,7 +224,7 @@ def _tool(f: _Fields, name: str, table) -> Tool:
     )
 
 
-def _inertia_matrix(f: _Fields, where: str, v: np.ndarray) -> np.ndarray:
+def _inertia_matrix(f: Fields, where: str, v: np.ndarray) -> np.ndarray:
     """Symmetric tensor from (ixx, iyy, izz, ixy, ixz, iyz); must be positive semi-definite."""
     ixx, iyy, izz, ixy, ixz, iyz = v
     inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
@@ -228,7 +233,7 @@ def _inertia_matrix(f: _Fields, where: str, v: np.ndarray) -> np.ndarray:
     return inertia
 
 
-def _inertials(f: _Fields, table) -> tuple[LinkInertial, ...]:
+def _inertials(f: Fields, table) -> tuple[LinkInertial, ...]:
     if table is None:
         return ()
     if not isinstance(table, dict):
