@@ -30,3 +30,12 @@ class Unreachable(ArmtwinError):
 
 class NoSolutionInLimits(ArmtwinError):
     """The pose is reachable, but every IK solution breaks a joint limit or the requested CONFIG."""
+
+
+class ParseError(ArmtwinError):
+    """A TP file that cannot be read: `file:line:col: message`, then the offending text."""
+
+    def __init__(self, source: str, line: int, col: int, message: str, text: str = ""):
+        self.source, self.line, self.col, self.message, self.text = source, line, col, message, text
+        where = f"{source}:{line}:{col}: {message}"
+        super().__init__(f"{where}\n    {text}\n    {' ' * max(col - 1, 0)}^" if text else where)

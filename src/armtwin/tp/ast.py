@@ -1,0 +1,118 @@
+"""The typed syntax tree of a TP program, with source positions.
+
+Instructions keep their canonical text (tokens as written, runs of white space between them folded to one
+space) and their lark tree; positions keep their values as numbers. Source positions (`line`, `col`) and the
+TP line numbers as written are not part of equality, so parse(write(parse(f))) == parse(f) compares content.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+#: Instruction kinds that are not statements of the grammar.
+BLANK, REMARK, COMMENTED, DASH_COMMENT = "blank", "remark", "commented", "dash_comment"
+
+
+@dataclass(frozen=True)
+class PointLogicLine:
+    """A line of a TB/DB … P-SPS or POINT_LOGIC block, kept as written (its own numbering from 1)."""
+
+    number: int
+    text: str
+
+
+@dataclass(frozen=True)
+class Instruction:
+    """One logical /MN instruction: its kind (the grammar rule or a comment kind) and canonical text."""
+
+    kind: str
+    text: str
+    line: int = field(default=0, compare=False)
+    col: int = field(default=1, compare=False)
+    number: int | None = field(default=None, compare=False)
+    tree: Any = field(default=None, compare=False, repr=False)
+    continuation_at: int | None = None  # where a C move's second point starts in `text`
+    logic: tuple[PointLogicLine, ...] = ()
+    trailing: str = ""  # text after the ';' (tolerated, warned about)
+
+
+@dataclass(frozen=True)
+class AxisValue:
+    """X = 1.0 mm: a component name, its value (None when uninitialised, '****'), its unit."""
+
+    name: str
+    value: float | None
+    unit: str
+    text: str = field(default="", compare=False)  # as written, reused by the writer while the value is unchanged
+
+
+@dataclass(frozen=True)
+class PositionGroup:
+    """One motion group of a P[] record: UF, UT (None for 'F'), CONFIG (None in joint representation)."""
+
+    group: int
+    uf: int | None
+    ut: int | None
+    config: str | None
+    values: tuple[AxisValue, ...]
+
+    @property
+    def cartesian(self) -> bool:
+        return any(v.name in ("X", "RX") for v in self.values)
+
+    @property
+    def initialised(self) -> bool:
+        return self.uf is not None and self.ut is not None and all(v.value is not None for v in self.values)
+
+    def value(self, name: str) -> float | None:
+        for v in self.values:
+            if v.name == name:
+                return v.value
+        raise KeyError(name)
+
+
+@dataclass(frozen=True)
+class PositionRecord:
+    """P[index:comment]{ groups };"""
+
+    index: int
+    comment: str
+    groups: tuple[PositionGroup, ...]
+    line: int = field(default=0, compare=False)
+
+
+@dataclass(frozen=True)
+class Attribute:
+    """A /ATTR entry, KEY = value; or the TCD block as key 'TCD' with its (name, value) items."""
+
+    key: str
+    value: str
+    items: tuple[tuple[str, str], ...] = ()
+
+
+@dataclass(frozen=True)
+class Program:
+    """A parsed .LS file."""
+
+    name: str
+    subtype: str
+    attributes: tuple[Attribute, ...]
+    appl: tuple[str, ...] | None
+    instructions: tuple[Instruction, ...]
+    positions: tuple[PositionRecord, ...]
+    has_pos: bool = True
+    source: str = field(default="<tp>", compare=False)
+    crlf: bool = field(default=True, compare=False)
+
+    def attribute(self, key: str) -> str | None:
+        for a in self.attributes:
+            if a.key == key:
+                return a.value
+        return None
+
+    def position(self, index: int) -> PositionRecord | None:
+        for p in self.positions:
+            if p.index == index:
+                return p
+        return None
