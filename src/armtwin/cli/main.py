@@ -31,6 +31,8 @@ robot_app = typer.Typer(no_args_is_help=True, help="Robot models: list, show, ex
 app.add_typer(robot_app, name="robot")
 plan_app = typer.Typer(no_args_is_help=True, help="Motion planning: joint moves, lines, the hot transfer.")
 app.add_typer(plan_app, name="plan")
+tp_app = typer.Typer(no_args_is_help=True, help="FANUC TP programs (.LS): check, format, run, export.")
+app.add_typer(tp_app, name="tp")
 
 NUMBERS = {"ignore_unknown_options": True, "allow_extra_args": False}
 EXIT_INPUT = 2
@@ -396,6 +398,43 @@ def plan_transfer(
               "(an assumption; --payload-accel)")
     if plot is not None:
         out.print(f"wrote {summary['figure']}")
+
+
+@tp_app.command("check")
+def tp_check(
+    files: list[Path] = typer.Argument(..., help=".LS files"),
+    cell: Optional[str] = typer.Option(None, "--cell", help="the cell whose robot, UF and UT judge reach (default: the thesis's)"),
+    as_json: bool = JsonOpt,
+):
+    """Report what would fail or fault on a controller; exit 1 when there is an error."""
+    from armtwin.tp.session import check_files
+
+    try:
+        report = check_files(files, cell)
+    except ArmtwinError as exc:
+        err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        raise typer.Exit(EXIT_INPUT) from None
+    if as_json:
+        print(json.dumps(report))
+    else:
+        for d in report["diagnostics"]:
+            out.print(f"{d['file']}:{d['line']}:{d['col']}: {d['severity']}: {d['message']} [{d['code']}]",
+                      markup=False, highlight=False, soft_wrap=True)
+        errors = sum(d["severity"] == "error" for d in report["diagnostics"])
+        warnings = len(report["diagnostics"]) - errors
+        out.print(f"{len(files)} file(s): {errors} error(s), {warnings} warning(s)", markup=False, highlight=False)
+    if not report["ok"]:
+        raise typer.Exit(1)
+
+
+@tp_app.command("fmt")
+@fails_cleanly
+def tp_fmt(file: Path = typer.Argument(..., help="an .LS file")):
+    """Print the program in the canonical form a controller writes."""
+    from armtwin.tp import parse_file
+    from armtwin.tp.write import write
+
+    sys.stdout.write(write(parse_file(file)))
 
 
 def _geometry_table(model: RobotModel) -> Table:

@@ -92,7 +92,7 @@ def parse_instruction(content: str, source: str = "<tp>", line: int = 0, col: in
                                f"{raw.group(1)} {raw.group(2)}({raw.group(3)})", line, offset)
         column = getattr(exc, "column", 1) or 1
         found = getattr(exc, "token", None)
-        what = f"unexpected {found!r}" if found is not None and str(found) else "unexpected end of instruction"
+        what = f"unexpected '{found}'" if found is not None and str(found) else "unexpected end of instruction"
         raise ParseError(source, line, offset + column - 1, f"{what}: not a TP instruction armtwin knows",
                          stripped) from None
     except LarkError as exc:

@@ -1,0 +1,171 @@
+/PROG  PRESS_CYCLE
+/ATTR
+OWNER		= MNEDITOR;
+COMMENT		= "Thesis App. H";
+PROG_SIZE	= 0;
+CREATE		= DATE 19-01-01  TIME 00:00:00;
+MODIFIED	= DATE 19-01-01  TIME 00:00:00;
+FILE_NAME	= ;
+VERSION		= 0;
+LINE_COUNT	= 46;
+MEMORY_SIZE	= 0;
+PROTECT		= READ_WRITE;
+TCD:  STACK_SIZE	= 0,
+      TASK_PRIORITY	= 50,
+      TIME_SLICE	= 0,
+      BUSY_LAMP_OFF	= 0,
+      ABORT_REQUEST	= 0,
+      PAUSE_REQUEST	= 0;
+DEFAULT_GROUP	= 1,*,*,*,*;
+CONTROL_CODE	= 00000000 00000000;
+/MN
+   1:  ! The thesis's pick and place (appendix H), transcribed by armtwin ;
+   2:  ! Repairs: line 15 read DO[1:]=OFF, taken as DO[1]=OFF ;
+   3:  ! P[10] lost Y, Z, P, R: taken as P[7], the place point ;
+   4:  ! where the formed part is picked up again ;
+   5:  LBL[1] ;
+   6:J P[1:P1] 80% FINE    ;
+   7:  WAIT DI[100]=OFF    ;
+   8:  DO[106]=ON ;
+   9:J P[2:P14] 80% FINE    ;
+  10:  DO[1]=ON ;
+  11:  DO[102]=ON ;
+  12:  DO[104]=ON ;
+  13:  WAIT    .50(sec) ;
+  14:J P[3:P3] 80% FINE    ;
+  15:J P[4:P12] 80% FINE    ;
+  16:J P[5:P2] 80% FINE    ;
+  17:L P[6:P13] 1500mm/sec FINE    ;
+  18:L P[7:P10] 1500mm/sec FINE    ;
+  19:  DO[1]=OFF ;
+  20:  DO[102]=OFF ;
+  21:  DO[104]=OFF ;
+  22:  DO[103]=ON ;
+  23:  DO[105]=ON ;
+  24:  WAIT    .50(sec) ;
+  25:L P[8:P4] 1500mm/sec FINE    ;
+  26:J P[9:P15] 80% FINE    ;
+  27:  DO[101]=ON ;
+  28:  WAIT  50.00(sec) ;
+  29:L P[10:P18] 1500mm/sec FINE    ;
+  30:  DO[2]=ON ;
+  31:  DO[107]=OFF ;
+  32:  DO[106]=ON ;
+  33:  WAIT    .50(sec) ;
+  34:L P[11:P7] 1500mm/sec FINE    ;
+  35:L P[12:P5] 1500mm/sec FINE    ;
+  36:J P[13:P8] 80% FINE    ;
+  37:J P[14:P11] 80% FINE    ;
+  38:  DO[2]=OFF ;
+  39:  DO[106]=OFF ;
+  40:  DO[107]=ON ;
+  41:  WAIT    .50(sec) ;
+  42:J P[15:P9] 80% FINE    ;
+  43:J P[16:P16] 80% FINE    ;
+  44:L P[17:P17] 1500mm/sec FINE    ;
+  45:  JMP LBL[1] ;
+  46:  END ;
+/POS
+P[1]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =   900.000  mm,	Y =  1600.000  mm,	Z =    26.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =   180.000 deg
+};
+P[2]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =   900.000  mm,	Y =  1600.000  mm,	Z =    50.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =   180.000 deg
+};
+P[3]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =   900.000  mm,	Y =  1600.000  mm,	Z =    26.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =   180.000 deg
+};
+P[4]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =   900.000  mm,	Y =  1000.000  mm,	Z =    26.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =   180.000 deg
+};
+P[5]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =  1850.000  mm,	Y =      .000  mm,	Z =   140.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =    90.000 deg
+};
+P[6]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =  2250.000  mm,	Y =      .000  mm,	Z =   123.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =    90.000 deg
+};
+P[7]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =  2250.000  mm,	Y =      .000  mm,	Z =    84.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =    90.000 deg
+};
+P[8]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =  2000.000  mm,	Y =      .000  mm,	Z =   130.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =    90.000 deg
+};
+P[9]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =  1650.000  mm,	Y =      .000  mm,	Z =   130.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =    90.000 deg
+};
+P[10]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =  2250.000  mm,	Y =      .000  mm,	Z =    84.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =    90.000 deg
+};
+P[11]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =  2250.000  mm,	Y =      .000  mm,	Z =   155.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =    90.000 deg
+};
+P[12]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =  1250.000  mm,	Y =      .000  mm,	Z =   180.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =    90.000 deg
+};
+P[13]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =   815.000  mm,	Y =  1695.000  mm,	Z =   170.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =    90.000 deg
+};
+P[14]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =   815.000  mm,	Y =  1695.000  mm,	Z =   296.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =    90.000 deg
+};
+P[15]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =   815.000  mm,	Y =  1695.000  mm,	Z =   170.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =    90.000 deg
+};
+P[16]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =   885.000  mm,	Y =   500.000  mm,	Z =    26.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =   180.000 deg
+};
+P[17]{
+   GP1:
+	UF : 1, UT : 1,		CONFIG : 'N U T, 0, 0, 0',
+	X =   900.000  mm,	Y =  1600.000  mm,	Z =    26.000  mm,
+	W =   180.000 deg,	P =      .000 deg,	R =   180.000 deg
+};
+/END

@@ -1,0 +1,232 @@
+"""`tp check`: what would fail or fault on a controller, found before the program runs.
+
+Each finding is a Diagnostic with the file line and column, a severity (error, warning) and a code:
+undefined-label, duplicate-label, missing-position, uninitialised-position, speed-limit, speed-unit,
+termination, unreachable, config-unreachable, joint-limit, unknown-frame, block-structure, line-count,
+text-after-semicolon.
+
+Reachability is judged by IK with the user and tool frames of the cell (UF 0 is WORLD, UT 0 the faceplate):
+the pose must be reachable with its own CONFIG, inside the joint limits and the J2/J3 interference limit.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+from lark import Token, Tree
+
+from armtwin.conventions import deg_to_rad, xyzwpr_to_pose
+from armtwin.errors import InputError, NoSolutionInLimits, Unreachable
+from armtwin.kinematics import Config, ik
+from armtwin.model.robot import RobotModel, Tool
+from armtwin.tp.ast import Instruction, PositionGroup, Program
+
+#: FANUC's maximum TCP speed for L/C motion on this arm class (datasheet: 2000 mm/s).
+MAX_LINEAR_MM_S = 2000.0
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    line: int
+    col: int
+    severity: str
+    code: str
+    message: str
+
+    def as_dict(self) -> dict:
+        return {"line": self.line, "col": self.col, "severity": self.severity, "code": self.code,
+                "message": self.message}
+
+
+@dataclass(frozen=True)
+class Frames:
+    """User frames (4x4, WORLD) and tools by number, for judging /POS records."""
+
+    uframes: dict[int, np.ndarray]
+    utools: dict[int, Tool | None]
+
+
+def _tokens(tree) -> list[Token]:
+    return list(tree.scan_values(lambda v: isinstance(v, Token))) if isinstance(tree, Tree) else []
+
+
+def _constant_index(node: Tree) -> int | None:
+    """The literal index of a P[n]/LBL[n]-like node, or None when it is indirect (R[...])."""
+    for child in node.children:
+        if isinstance(child, Tree) and child.data == "index":
+            first = child.children[0]
+            return int(first) if isinstance(first, Token) and first.type == "INT" else None
+    return None
+
+
+def _label_uses(ins: Instruction):
+    """(label, column offset) of every LBL[n] the instruction jumps to (JMP, TIMEOUT, Skip options)."""
+    tree = ins.tree
+    if tree is None:
+        return []
+    uses = []
+    for node in tree.iter_subtrees():
+        if node.data in ("jump", "timeout", "option_arg"):
+            toks = _tokens(node)
+            if any(str(t) == "LBL" for t in toks):
+                index = _constant_index(node)
+                if index is not None:
+                    uses.append(index)
+    return uses
+
+
+def _positions_used(ins: Instruction) -> list[int]:
+    if ins.tree is None or not ins.kind.startswith("motion"):
+        return []
+    return [n for node in ins.tree.children if isinstance(node, Tree) and node.data == "p_ref"
+            for n in [_constant_index(node)] if n is not None]
+
+
+def check(program: Program, robot: RobotModel | None = None, frames: Frames | None = None) -> list[Diagnostic]:
+    """Every problem found in `program`, in file order."""
+    out: list[Diagnostic] = []
+    labels: dict[int, int] = {}
+    for ins in program.instructions:
+        if ins.kind == "label":
+            n = _constant_index(ins.tree)
+            if n in labels:
+                out.append(Diagnostic(ins.line, ins.col, "error", "duplicate-label",
+                                      f"LBL[{n}] is defined again (first on line {labels[n]})"))
+            labels.setdefault(n, ins.line)
+        if ins.trailing:
+            out.append(Diagnostic(ins.line, ins.col, "warning", "text-after-semicolon",
+                                  f"text after ';' is not part of the instruction: {ins.trailing!r}"))
+    depth_if, depth_for = [], []
+    for ins in program.instructions:
+        for n in _label_uses(ins):
+            if n not in labels:
+                out.append(Diagnostic(ins.line, ins.col, "error", "undefined-label", f"LBL[{n}] is not defined"))
+        for n in _positions_used(ins):
+            record = program.position(n)
+            if record is None:
+                out.append(Diagnostic(ins.line, ins.col, "error", "missing-position", f"P[{n}] is not in /POS"))
+            elif not all(g.initialised for g in record.groups):
+                out.append(Diagnostic(ins.line, ins.col, "error", "uninitialised-position",
+                                      f"P[{n}] is not taught (its /POS record holds '*' values or UF/UT F)"))
+        if ins.kind.startswith("motion"):
+            out += _motion_checks(ins)
+        if ins.kind == "if_then":
+            depth_if.append(ins)
+        elif ins.kind == "endif_stmt":
+            if not depth_if:
+                out.append(Diagnostic(ins.line, ins.col, "error", "block-structure", "ENDIF without IF ... THEN"))
+            else:
+                depth_if.pop()
+        elif ins.kind == "for_stmt":
+            depth_for.append(ins)
+        elif ins.kind == "endfor_stmt":
+            if not depth_for:
+                out.append(Diagnostic(ins.line, ins.col, "error", "block-structure", "ENDFOR without FOR"))
+            else:
+                depth_for.pop()
+    for ins in depth_if:
+        out.append(Diagnostic(ins.line, ins.col, "error", "block-structure", "IF ... THEN without ENDIF"))
+    for ins in depth_for:
+        out.append(Diagnostic(ins.line, ins.col, "error", "block-structure", "FOR without ENDFOR"))
+    out += _line_count(program)
+    if robot is not None:
+        out += _reach(program, robot, frames or Frames({0: np.eye(4)}, {0: None}))
+    return sorted(out, key=lambda d: (d.line, d.col))
+
+
+def _motion_checks(ins: Instruction) -> list[Diagnostic]:
+    out = []
+    kind = ins.text[0]
+    speed = next((n for n in ins.tree.iter_subtrees() if n.data in ("speed_value", "speed_register")), None)
+    if speed is not None and speed.data == "speed_value":
+        value = float(str(speed.children[0]))
+        unit = str(_tokens(speed.children[1])[0])
+        if kind == "J" and unit not in ("%", "sec", "msec"):
+            out.append(Diagnostic(ins.line, ins.col, "error", "speed-unit",
+                                  f"a J move takes its speed in %, sec or msec, not {unit}"))
+        if kind in "LCA" and unit == "%":
+            out.append(Diagnostic(ins.line, ins.col, "error", "speed-unit", f"an {kind} move takes mm/sec (or sec), not %"))
+        if unit == "%" and not 0 < value <= 100:
+            out.append(Diagnostic(ins.line, ins.col, "error", "speed-limit", f"J speed {value:g}% is outside 1..100 %"))
+        mm_s = {"mm/sec": value, "cm/min": value * 10 / 60, "inch/min": value * 25.4 / 60}.get(unit)
+        if mm_s is not None and mm_s > MAX_LINEAR_MM_S:
+            out.append(Diagnostic(ins.line, ins.col, "error", "speed-limit",
+                                  f"{value:g}{unit} is above the arm's {MAX_LINEAR_MM_S:g} mm/sec TCP speed"))
+        if unit in ("sec", "msec") and value <= 0:
+            out.append(Diagnostic(ins.line, ins.col, "error", "speed-limit", "a move time must be positive"))
+    cnt = re.search(r"\bCNT(\d+)\b", ins.text)
+    if cnt and int(cnt.group(1)) > 100:
+        out.append(Diagnostic(ins.line, ins.col, "error", "termination", f"CNT{cnt.group(1)} is above CNT100"))
+    return out
+
+
+def _line_count(program: Program) -> list[Diagnostic]:
+    declared = program.attribute("LINE_COUNT")
+    if declared is None or not declared.strip().isdigit():
+        return []
+    actual = len(program.instructions)
+    if int(declared) != actual:
+        return [Diagnostic(1, 1, "warning", "line-count",
+                           f"LINE_COUNT = {declared} but /MN has {actual} lines (the controller recomputes it)")]
+    return []
+
+
+def _reach(program: Program, robot: RobotModel, frames: Frames) -> list[Diagnostic]:
+    out, unknown = [], {}
+    used = {}
+    for ins in program.instructions:
+        for n in _positions_used(ins):
+            used.setdefault(n, ins)
+    for n, ins in used.items():
+        record = program.position(n)
+        if record is None or not record.groups:
+            continue
+        group = next((g for g in record.groups if g.group == 1), None)
+        if group is None or not group.initialised:
+            continue
+        line = record.line
+        if group.cartesian and (group.uf not in frames.uframes or group.ut not in frames.utools):
+            unknown.setdefault((group.uf, group.ut), []).append((line, n))
+            continue
+        message = _judge(robot, frames, n, group)
+        if message:
+            code, text = message
+            out.append(Diagnostic(line, 1, "error", code, text))
+    for (uf, ut), where in unknown.items():
+        names = ", ".join(f"P[{n}]" for _, n in where[:6]) + (" ..." if len(where) > 6 else "")
+        out.append(Diagnostic(where[0][0], 1, "warning", "unknown-frame",
+                              f"{names} use UF {uf}, UT {ut}, which the cell does not define: reach not judged"))
+    return out
+
+
+def _judge(robot: RobotModel, frames: Frames, n: int, g: PositionGroup):
+    if not g.cartesian:
+        J = deg_to_rad([g.value(f"J{i}") for i in range(1, 7)]) if all(
+            v.name in {f"J{i}" for i in range(1, 7)} or v.name.startswith("E") for v in g.values) else None
+        if J is None or len(J) != 6:
+            return None
+        broken = robot.limits.violations(J)
+        return ("joint-limit", f"P[{n}] breaks a joint limit: {'; '.join(broken)}") if broken else None
+    if any(v.name.startswith("R") and len(v.name) == 2 for v in g.values):
+        return None
+    xyzwpr = [g.value(k) for k in ("X", "Y", "Z", "W", "P", "R")]
+    T = frames.uframes[g.uf] @ xyzwpr_to_pose(xyzwpr)
+    try:
+        config = Config.parse(g.config) if g.config else None
+    except InputError:
+        return ("config-unreachable", f"P[{n}] has a CONFIG armtwin cannot read: {g.config!r}")
+    tool = frames.utools[g.ut]
+    try:
+        ik(robot, T, tool=tool, config=config)
+    except Unreachable as exc:
+        return ("unreachable", f"P[{n}] is out of reach: {exc}")
+    except NoSolutionInLimits:
+        try:
+            others = ik(robot, T, tool=tool)
+            found = ", ".join(sorted({str(s.config) for s in others})[:3])
+            return ("config-unreachable", f"P[{n}] is reachable, but not with CONFIG '{g.config}' (it is with {found})")
+        except NoSolutionInLimits:
+            return ("joint-limit", f"P[{n}] is reachable only outside the joint limits")
+    return None
