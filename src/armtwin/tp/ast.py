@@ -8,7 +8,8 @@ TP line numbers as written are not part of equality, so parse(write(parse(f))) =
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from functools import cached_property
+from typing import Any, Callable
 
 #: Instruction kinds that are not statements of the grammar.
 BLANK, REMARK, COMMENTED, DASH_COMMENT = "blank", "remark", "commented", "dash_comment"
@@ -31,10 +32,15 @@ class Instruction:
     line: int = field(default=0, compare=False)
     col: int = field(default=1, compare=False)
     number: int | None = field(default=None, compare=False)
-    tree: Any = field(default=None, compare=False, repr=False)
+    build: Callable[[], Any] | None = field(default=None, compare=False, repr=False)
     continuation_at: int | None = None  # where a C move's second point starts in `text`
     logic: tuple[PointLogicLine, ...] = ()
     trailing: str = ""  # text after the ';' (tolerated, warned about)
+
+    @cached_property
+    def tree(self):
+        """The lark tree of the statement (built when first asked for; None for comments and blanks)."""
+        return self.build() if self.build is not None else None
 
 
 @dataclass(frozen=True)

@@ -48,27 +48,73 @@ def grammar() -> Lark:
     """The LALR parser of grammar.lark (statements and /POS records)."""
     text = (resources.files("armtwin") / "tp" / "grammar.lark").read_text(encoding="utf-8")
     return Lark(text, start=["statement", "pos_record"], parser="lalr", lexer="contextual",
-                keep_all_tokens=True, propagate_positions=True, cache=False)
+                keep_all_tokens=True, cache=False)
 
 
-def canonical_text(tree: Tree, source: str) -> str:
-    """The tokens of `tree` as written, with any white space between two tokens folded to one space."""
-    tokens = [t for t in tree.scan_values(lambda v: isinstance(v, Token))] if isinstance(tree, Tree) else [tree]
-    out, end = [], None
-    for tok in tokens:
-        if end is not None and tok.start_pos > end:
-            out.append(" ")
-        out.append(str(tok))
-        end = tok.end_pos
-    return "".join(out)
+#: Spans of an instruction that are single tokens and may hold white space or vary between lines of one
+#: shape: messages, strings, bracket comments; then the numbers (unsigned: a '-' is a token of its own).
+_INSTRUCTION_VARYING = re.compile(r"MESSAGE\[[^\r\n]*\]|'[^'\r\n]*'|:[^\]\r\n]*(?=\])|"
+                                  r"(?<![A-Za-z0-9_.])(?:\d+\.?\d*|\.\d+)")
+_SPACE = re.compile(r"[ \t]+")
 
 
-@lru_cache(maxsize=65536)
+def canonical_text(content: str) -> str:
+    """The instruction as written with every run of white space between tokens folded to one space (white
+    space inside messages, strings and comments is kept): tokens never contain white space otherwise."""
+    out, last = [], 0
+    for m in _INSTRUCTION_VARYING.finditer(content):
+        out.append(_SPACE.sub(" ", content[last:m.start()]))
+        out.append(m.group(0))
+        last = m.end()
+    out.append(_SPACE.sub(" ", content[last:]))
+    return "".join(out).strip()
+
+
+def _instruction_placeholder(part: str) -> str:
+    if part.startswith("MESSAGE["):
+        return "MESSAGE[]"
+    if part.startswith("'"):
+        return "''"
+    if part.startswith(":"):
+        return ":"
+    return "0"
+
+
+@lru_cache(maxsize=8192)
+def _shape_tree(shape: str):
+    """Parse one instruction shape (cached: lines of one shape differ only in numbers and comments)."""
+    return grammar().parse(shape, start="statement")
+
+
+_FILLED = ("INT", "NUMBER", "BRACKET_COMMENT", "STRING", "MESSAGE")
+
+
+def _fill(tree, values: list[str]):
+    it = iter(values)
+
+    def fill(node):
+        if isinstance(node, Token):
+            if node.type in _FILLED:
+                value = next(it)
+                return Token(node.type, ("-" + value) if node.type == "NUMBER" and str(node).startswith("-") else value)
+            return node
+        return Tree(node.data, [fill(c) for c in node.children])
+
+    return fill(tree)
+
+
 def _statement(content: str):
-    """Parse one instruction (cached: programs repeat many lines); returns (kind, canonical text, tree)."""
-    tree = grammar().parse(content, start="statement")
-    kind = tree.data if isinstance(tree, Tree) else "empty"
-    return str(kind), canonical_text(tree, content), tree
+    """(kind, canonical text, tree builder) of one instruction; the tree is filled in when first used."""
+    text = canonical_text(content)
+    values = _INSTRUCTION_VARYING.findall(text)
+    shape = _INSTRUCTION_VARYING.sub(lambda m: _instruction_placeholder(m.group(0)), text)
+    try:
+        layout = _shape_tree(shape)
+    except UnexpectedInput:
+        grammar().parse(text, start="statement")  # raises with the real text's column
+        raise
+    kind = layout.data if isinstance(layout, Tree) else "empty"
+    return str(kind), text, lambda: _fill(layout, values)
 
 
 def parse_instruction(content: str, source: str = "<tp>", line: int = 0, col: int = 1) -> Instruction:
@@ -84,7 +130,7 @@ def parse_instruction(content: str, source: str = "<tp>", line: int = 0, col: in
     if stripped.startswith("--"):
         return Instruction(DASH_COMMENT, stripped[2:], line, offset)
     try:
-        kind, text, tree = _statement(stripped)
+        kind, text, build = _statement(stripped)
     except UnexpectedInput as exc:
         raw = _RAW_CALL.match(stripped)
         if raw:
@@ -99,20 +145,9 @@ def parse_instruction(content: str, source: str = "<tp>", line: int = 0, col: in
         raise ParseError(source, line, offset, f"cannot parse: {exc}", stripped) from None
     at = None
     if kind == "motion_via":
-        second = [c for c in tree.children if isinstance(c, Tree) and c.data in ("p_ref", "pr_ref")][1]
-        first_token = next(second.scan_values(lambda v: isinstance(v, Token)))
-        at = len(canonical_text(_prefix(tree, first_token), stripped)) + 1
-    return Instruction(kind, text, line, offset, tree=tree, continuation_at=at)
-
-
-def _prefix(tree: Tree, stop: Token) -> Tree:
-    """The tokens of `tree` before `stop`, as a flat tree (to measure where a C move's second point starts)."""
-    tokens = []
-    for tok in tree.scan_values(lambda v: isinstance(v, Token)):
-        if tok is stop:
-            break
-        tokens.append(tok)
-    return Tree("prefix", tokens)
+        # the second point is the second P[ or PR[ that follows a space (options attach theirs by ',')
+        at = [m.start() for m in re.finditer(r" (P|PR)\[", text)][1] + 1
+    return Instruction(kind, text, line, offset, build=build, continuation_at=at)
 
 
 def parse_file(path: str | Path) -> Program:
@@ -131,6 +166,8 @@ def parse_text(text: str, source: str = "<tp>") -> Program:
     lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
     starts = {}
     for i, line in enumerate(lines):
+        if "/" not in line[:4]:
+            continue
         head = line.strip().split(" ")[0].upper() if line.strip().startswith("/") else ""
         head = "/END" if head.startswith("/END") else head
         if head in SECTIONS and head not in starts:
@@ -224,7 +261,7 @@ def _main(lines, start, stop, source) -> tuple[Instruction, ...]:
             continue
         content, trailing = _body(text0)
         ins = parse_instruction(content, source, line0, col0)
-        ins = Instruction(ins.kind, ins.text, ins.line, ins.col, number0, ins.tree, ins.continuation_at, (),
+        ins = Instruction(ins.kind, ins.text, ins.line, ins.col, number0, ins.build, ins.continuation_at, (),
                           trailing)
         out.append(ins)
         pending = None
@@ -248,8 +285,79 @@ def _body(text: str) -> tuple[str, str]:
 
 
 def _with_logic(ins: Instruction, logic) -> Instruction:
-    return Instruction(ins.kind, ins.text, ins.line, ins.col, ins.number, ins.tree, ins.continuation_at, logic,
+    return Instruction(ins.kind, ins.text, ins.line, ins.col, ins.number, ins.build, ins.continuation_at, logic,
                        ins.trailing)
+
+
+#: The parts of a /POS record that vary between records of one layout: numbers, CONFIG strings, comments.
+_VARYING = re.compile(r"'[^'\n]*'|:[^\]\n]*(?=\])|(?<![A-Za-z0-9_.])-?(?:\d+\.?\d*|\.\d+)|\*+")
+
+
+@lru_cache(maxsize=4096)
+def _layout(shape: str) -> Tree:
+    """The parse tree of a record layout (its varying parts replaced by placeholders), cached: a program's
+    records share a few layouts, so the grammar checks each layout once."""
+    return grammar().parse(shape, start="pos_record")
+
+
+@lru_cache(maxsize=4096)
+def _template(shape: str) -> tuple:
+    """What each varying value of a record layout is, in order: ('index'|'comment'|'uf'|'ut'|'config', group)
+    or ('axis', group, name, unit); checked against grammar.lark once per layout."""
+    tree = _layout(shape)
+    slots = []
+    for token in tree.children:
+        if isinstance(token, Token) and token.type in ("INT", "POS_COMMENT"):
+            slots.append(("index" if token.type == "INT" else "comment", 0))
+    for k, g in enumerate(c for c in tree.children if isinstance(c, Tree)):
+        for part in g.children:
+            if not isinstance(part, Tree):
+                continue
+            if part.data == "frame_field":
+                if str(part.children[2]) != "F":
+                    slots.append((str(part.children[0]).lower(), k))
+            elif part.data == "config_field":
+                slots.append(("config", k))
+            elif part.data == "pos_values":
+                for v in (c for c in part.children if isinstance(c, Tree)):
+                    slots.append(("axis", k, str(v.children[0]), str(v.children[3])))
+    groups = tuple(int(str(next(t for t in g.children if isinstance(t, Token) and t.type == "GROUP"))[2:-1])
+                   for g in tree.children if isinstance(g, Tree))
+    return tuple(slots), groups
+
+
+def _record(text: str, row: int) -> PositionRecord:
+    """A /POS record: its layout checked by the grammar (cached), its values read in the layout's order."""
+    values = _VARYING.findall(text)
+    shape = re.sub(r"[ \t]+", " ", _VARYING.sub(lambda m: _placeholder(m.group(0)), text))
+    slots, groups = _template(shape)
+    index, comment = 0, ""
+    frames = [{"uf": None, "ut": None, "config": None, "values": []} for _ in groups]
+    for slot, value in zip(slots, values):
+        what = slot[0]
+        if what == "index":
+            index = int(value)
+        elif what == "comment":
+            comment = value[1:]
+        elif what in ("uf", "ut"):
+            frames[slot[1]][what] = int(value)
+        elif what == "config":
+            frames[slot[1]]["config"] = value[1:-1]
+        else:
+            number = None if value.startswith("*") else float(value)
+            frames[slot[1]]["values"].append(AxisValue(slot[2], number, slot[3], value))
+    return PositionRecord(index, comment, tuple(PositionGroup(n, f["uf"], f["ut"], f["config"], tuple(f["values"]))
+                                                for n, f in zip(groups, frames)), row)
+
+
+def _placeholder(part: str) -> str:
+    if part.startswith("'"):
+        return "''"
+    if part.startswith(":"):
+        return ":"
+    if part.startswith("*"):
+        return "*"
+    return "0"
 
 
 def _positions(lines, start, stop, source) -> tuple[PositionRecord, ...]:
@@ -259,40 +367,13 @@ def _positions(lines, start, stop, source) -> tuple[PositionRecord, ...]:
     for m in _POS_RECORD.finditer(block):
         row = offset + block[:m.start()].count("\n") + 1
         try:
-            tree = grammar().parse(m.group(0), start="pos_record")
+            out.append(_record(m.group(0), row))
         except UnexpectedInput as exc:
             text = m.group(0).split("\n")[(getattr(exc, "line", 1) or 1) - 1].strip()
             raise ParseError(source, row + (getattr(exc, "line", 1) or 1) - 1, getattr(exc, "column", 1) or 1,
                              "not a /POS record armtwin knows", text) from None
-        out.append(_record(tree, row))
     rest = _POS_RECORD.sub("", block).strip()
     if rest:
         row = offset + 1 + block[:block.find(rest[:20])].count("\n")
         raise ParseError(source, row, 1, "text in /POS outside any P[...]{...}; record", rest.split("\n")[0][:80])
     return tuple(out)
-
-
-def _record(tree: Tree, row: int) -> PositionRecord:
-    tokens = [c for c in tree.children if isinstance(c, Token)]
-    index = int(next(t for t in tokens if t.type == "INT"))
-    comment = next((str(t)[1:] for t in tokens if t.type == "POS_COMMENT"), "")
-    groups = []
-    for g in (c for c in tree.children if isinstance(c, Tree) and c.data == "pos_group"):
-        label = next(t for t in g.children if isinstance(t, Token) and t.type == "GROUP")
-        frames = {}
-        config = None
-        values = []
-        for part in g.children:
-            if not isinstance(part, Tree):
-                continue
-            if part.data == "frame_field":
-                name, value = str(part.children[0]), str(part.children[2])
-                frames[name] = None if value == "F" else int(value)
-            elif part.data == "config_field":
-                config = str(part.children[2])[1:-1]
-            elif part.data == "pos_values":
-                for v in (c for c in part.children if isinstance(c, Tree)):
-                    name, number, unit = str(v.children[0]), str(v.children[2]), str(v.children[3])
-                    values.append(AxisValue(name, None if number.startswith("*") else float(number), unit, number))
-        groups.append(PositionGroup(int(str(label)[2:-1]), frames.get("UF"), frames.get("UT"), config, tuple(values)))
-    return PositionRecord(index, comment, tuple(groups), row)
