@@ -1,7 +1,8 @@
 """The hot transfer, oven buffer to press: the fastest motion the charge survives, against two baselines.
 
 - armtwin: the program's path (straight retreat and approach, joint-space passage through the vias), timed by
-  TOPP-RA under the joint speed, acceleration and torque limits and the charge's acceleration limit.
+  TOPP-RA under the joint speed, acceleration and torque limits, the charge's acceleration limit and the
+  arm's maximum TCP speed (so that the result can be written back as L moves a controller accepts).
 - the TP program's own motion: J at 80 % FINE through the vias, L at 1500 mm/sec FINE in (FANUC semantics,
   trajectory/program.py);
 - the thesis's: a new set point every 2 s for each position (its §5.5; drawn as a quintic per interval, the
@@ -50,7 +51,7 @@ def plan_hot_transfer(cell: Cell, payload_accel_limit: float | None = None, char
     approach = cell.pose(spec.approach) if spec.approach else None
     vias = [cell.pose(name) for name in spec.vias]
     waypoints = transfer_waypoints(robot, tool, pick, place, cell.config, retreat, vias, approach)
-    optimal = time_optimal(dyn, waypoints, Limits(payload_accel=limit), rate_hz=rate_hz)
+    optimal = time_optimal(dyn, waypoints, Limits(payload_accel=limit, tcp_speed=robot.tcp_speed), rate_hz=rate_hz)
 
     start = waypoints[0]
     moves = []

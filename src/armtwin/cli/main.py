@@ -174,9 +174,12 @@ def demo_command(
     output: Path = typer.Option(Path("out"), "--out", help="folder for the PNG figures"),
     robot: Optional[str] = RobotOpt,
 ):
-    """A walkthrough of the thesis's chapters 4 and 5 on the embedded model: kinematics, dynamics, control, figures."""
+    """The main job (the thesis's TP program, one cycle, report.html and metrics.json), then a walkthrough of
+    the thesis's chapters 4 and 5 on the embedded model."""
     from armtwin.cli.demo import run_demo
+    from armtwin.cli.main_job import run_main_job
 
+    run_main_job(output, out)
     run_demo(load_robot(robot), output, out)
 
 
@@ -435,6 +438,66 @@ def tp_fmt(file: Path = typer.Argument(..., help="an .LS file")):
     from armtwin.tp.write import write
 
     sys.stdout.write(write(parse_file(file)))
+
+
+@tp_app.command("run")
+@fails_cleanly
+def tp_run(
+    file: Optional[Path] = typer.Argument(None, help="an .LS file (default: the thesis's PRESS_CYCLE)"),
+    io: Optional[Path] = typer.Option(None, "--io", help="I/O script (TOML); default: the thesis cell's for PRESS_CYCLE"),
+    cell: Optional[str] = typer.Option(None, "--cell", help="cell file or name (default: the thesis's)"),
+    mode: str = typer.Option("kinematic", "--mode", help="kinematic, or dynamic (closed loop with --controller)"),
+    controller: str = typer.Option("workspace", "--controller", help="computed-torque, workspace or pd-gravity"),
+    cycles: int = typer.Option(1, "--cycles", help="stop after the main program has looped this many times"),
+    wait_timeout: float = typer.Option(60.0, "--wait-timeout", help="s of simulated time before a WAIT deadlocks"),
+    breakpoint: list[int] = typer.Option([], "--break", help="stop before this file line (repeatable)"),
+    as_json: bool = JsonOpt,
+):
+    """Run a program on the virtual controller: a trace of every line with its times."""
+    from armtwin.tp.session import builtin_program_path, default_io_path, run_program
+
+    path = file if file is not None else builtin_program_path()
+    io_path = io if io is not None else (default_io_path() if file is None else None)
+    if cycles < 1:
+        raise InputError(f"--cycles must be at least 1, got {cycles}")
+    run = run_program(path, cell, io_path, mode, controller, cycles, wait_timeout, tuple(breakpoint))
+    if as_json:
+        print(json.dumps(run.summary))
+        return
+    table = Table(title=f"{run.program.name}: {run.summary['cycle_time_s']:.2f} s simulated ({mode})")
+    for name in ("line", "instruction", "start s", "end s"):
+        table.add_column(name, justify="right" if name != "instruction" else "left")
+    for e in run.summary["lines"]:
+        table.add_row(str(e["line"]), e["text"], f"{e['start_s']:.2f}", f"{e['end_s']:.2f}")
+    out.print(table)
+    if mode == "dynamic":
+        out.print(f"{controller}: max tracking error {run.summary['max_error_mm']:.3f} mm, peak torque "
+                  f"{run.summary['max_torque_ratio']:.2f} of the limits")
+
+
+@tp_app.command("export")
+@fails_cleanly
+def tp_export(
+    name: str = typer.Option("TRANSFER", "--name", help="program name"),
+    step: float = typer.Option(0.1, "--step", help="seconds between exported points"),
+    output: Optional[Path] = typer.Option(None, "-o", "--output", help="file to write (default: stdout)"),
+):
+    """Write the planned hot transfer (armtwin plan transfer) as a TP program: L moves at the planned TCP
+    speed, CNT100, the last FINE, CONFIG from the IK branch of every point."""
+    from armtwin.cell import load_cell
+    from armtwin.cell.transfer import plan_hot_transfer
+    from armtwin.tp.export import trajectory_program
+    from armtwin.tp.write import write
+
+    cell = load_cell()
+    plan = plan_hot_transfer(cell)
+    robot = load_robot(cell.robot)
+    text = write(trajectory_program(name, robot, robot.tool(cell.tool), plan.optimal, step))
+    if output is None:
+        sys.stdout.write(text)
+    else:
+        output.write_text(text, encoding="latin-1")
+        err.print(f"wrote {output}")
 
 
 def _geometry_table(model: RobotModel) -> Table:

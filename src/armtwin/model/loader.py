@@ -94,6 +94,8 @@ def parse_robot(text: str, source: str = "<robot>") -> RobotModel:
         inertials=inertials,
         payload_kg=f.number(robot, "robot.payload_kg", positive=True) if "payload_kg" in robot else None,
         reach_m=f.number(robot, "robot.reach_m", positive=True) if "reach_m" in robot else None,
+        tcp_speed=(float(mm_to_m(f.number(robot, "robot.tcp_speed_mm_s", positive=True)))
+                   if "tcp_speed_mm_s" in robot else None),
         source=source,
     )
 

@@ -142,6 +142,7 @@ class RobotModel:
     inertials: tuple[LinkInertial, ...] = ()
     payload_kg: float | None = None
     reach_m: float | None = None
+    tcp_speed: float | None = None  # maximum TCP speed of L/C motion (m/s)
     source: str = ""
     mounted: bool = field(init=False)  # False when T_mount is the identity
 

@@ -23,7 +23,7 @@ from armtwin.kinematics import Config, ik
 from armtwin.model.robot import RobotModel, Tool
 from armtwin.tp.ast import Instruction, PositionGroup, Program
 
-#: FANUC's maximum TCP speed for L/C motion on this arm class (datasheet: 2000 mm/s).
+#: The TCP speed limit when the robot file gives none (FANUC's 2000 mm/s for this arm class).
 MAX_LINEAR_MM_S = 2000.0
 
 
@@ -111,7 +111,8 @@ def check(program: Program, robot: RobotModel | None = None, frames: Frames | No
                 out.append(Diagnostic(ins.line, ins.col, "error", "uninitialised-position",
                                       f"P[{n}] is not taught (its /POS record holds '*' values or UF/UT F)"))
         if ins.kind.startswith("motion"):
-            out += _motion_checks(ins)
+            out += _motion_checks(ins, MAX_LINEAR_MM_S if robot is None or robot.tcp_speed is None
+                                  else robot.tcp_speed * 1000.0)
         if ins.kind == "if_then":
             depth_if.append(ins)
         elif ins.kind == "endif_stmt":
@@ -136,7 +137,7 @@ def check(program: Program, robot: RobotModel | None = None, frames: Frames | No
     return sorted(out, key=lambda d: (d.line, d.col))
 
 
-def _motion_checks(ins: Instruction) -> list[Diagnostic]:
+def _motion_checks(ins: Instruction, max_mm_s: float) -> list[Diagnostic]:
     out = []
     kind = ins.text[0]
     speed = next((n for n in ins.tree.iter_subtrees() if n.data in ("speed_value", "speed_register")), None)
@@ -151,9 +152,9 @@ def _motion_checks(ins: Instruction) -> list[Diagnostic]:
         if unit == "%" and not 0 < value <= 100:
             out.append(Diagnostic(ins.line, ins.col, "error", "speed-limit", f"J speed {value:g}% is outside 1..100 %"))
         mm_s = {"mm/sec": value, "cm/min": value * 10 / 60, "inch/min": value * 25.4 / 60}.get(unit)
-        if mm_s is not None and mm_s > MAX_LINEAR_MM_S:
+        if mm_s is not None and mm_s > max_mm_s:
             out.append(Diagnostic(ins.line, ins.col, "error", "speed-limit",
-                                  f"{value:g}{unit} is above the arm's {MAX_LINEAR_MM_S:g} mm/sec TCP speed"))
+                                  f"{value:g}{unit} is above the arm's {max_mm_s:g} mm/sec TCP speed"))
         if unit in ("sec", "msec") and value <= 0:
             out.append(Diagnostic(ins.line, ins.col, "error", "speed-limit", "a move time must be positive"))
     cnt = re.search(r"\bCNT(\d+)\b", ins.text)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ from armtwin.cell import Cell, load_cell
 from armtwin.errors import ParseError
 from armtwin.model import load_robot
 from armtwin.tp.check import Frames, check
+from armtwin.tp.ast import Program
 from armtwin.tp.parse import parse_file
 
 
@@ -34,3 +36,96 @@ def check_files(paths: list[Path], cell_name: str | None = None) -> dict:
             continue
         diagnostics += [{"file": str(path), **d.as_dict()} for d in check(program, robot, frames)]
     return {"ok": not any(d["severity"] == "error" for d in diagnostics), "diagnostics": diagnostics}
+
+
+DEFAULT_PROGRAM = "PRESS_CYCLE"
+
+
+def builtin_program_path(name: str = DEFAULT_PROGRAM) -> Path:
+    """A program shipped with armtwin (programs/*.LS)."""
+    from importlib import resources
+
+    return Path(str(resources.files("armtwin") / "programs" / f"{name}.LS"))
+
+
+def default_io_path() -> Path:
+    from importlib import resources
+
+    return Path(str(resources.files("armtwin") / "cells" / "thesis_cell_io.toml"))
+
+
+@dataclass(frozen=True)
+class Run:
+    """A finished run: the trace, the cycle time, the joint reference of the whole cycle, and — in dynamic
+    mode — the simulation log and its metrics."""
+
+    program: Program
+    trace: list
+    cycle_time_s: float
+    reference: object
+    log: object | None
+    summary: dict
+
+
+def joint_timeline(robot, motions, duration: float, J0, rate_hz: float = 1000.0):
+    """The whole cycle as one joint path at `rate_hz`: each motion at its start time, holds in between."""
+    from armtwin.trajectory import times
+
+    t = times(duration, rate_hz)
+    J = np.broadcast_to(np.asarray(J0, dtype=float), (len(t), 6)).copy()
+    J_dot, J_ddot = np.zeros_like(J), np.zeros_like(J)
+    for start, traj in motions:
+        inside = (t >= start) & (t <= start + traj.duration)
+        after = t > start + traj.duration
+        for j in range(6):
+            J[inside, j] = np.interp(t[inside] - start, traj.t, traj.J[:, j])
+            J_dot[inside, j] = np.interp(t[inside] - start, traj.t, traj.J_dot[:, j])
+            J_ddot[inside, j] = np.interp(t[inside] - start, traj.t, traj.J_ddot[:, j])
+        J[after] = traj.J[-1]
+    return t, J, J_dot, J_ddot
+
+
+def run_program(path: Path, cell_name: str | None = None, io_path: Path | None = None, mode: str = "kinematic",
+                controller: str = "workspace", cycles: int = 1, wait_timeout: float = 60.0,
+                breakpoints: tuple[int, ...] = ()) -> Run:
+    """Run a program on the virtual controller; in dynamic mode the cycle is then simulated closed-loop."""
+    from armtwin.control import CONTROLLERS, second_order_gains
+    from armtwin.dynamics import Payload, build_dynamics
+    from armtwin.errors import InputError
+    from armtwin.simulation import joint_reference, metrics, simulate
+    from armtwin.tp.interpreter import IOScript, VirtualController
+
+    if mode not in ("kinematic", "dynamic"):
+        raise InputError(f"mode must be kinematic or dynamic, got {mode!r}")
+    cell = load_cell(cell_name)
+    robot = load_robot(cell.robot)
+    frames = cell_frames(cell)
+    program = parse_file(path)
+    io = IOScript.load(io_path) if io_path is not None else IOScript()
+    vc = VirtualController(program, robot, frames, io, folder=Path(path).parent, wait_timeout=wait_timeout)
+    vc.breakpoints = set(breakpoints)
+    J0 = vc.J.copy()
+    trace = vc.run(cycles=cycles)
+    tool = robot.tool(cell.tool)
+    t, J, J_dot, J_ddot = joint_timeline(robot, vc.motions, max(vc.time, 1e-3), J0)
+    reference = joint_reference(robot, tool, t, J, J_dot, J_ddot)
+    summary = {"program": program.name, "cycle_time_s": vc.time, "mode": mode,
+               "motion_time_s": float(sum(traj.duration for _, traj in vc.motions)),
+               "lines": [{"line": e.line, "number": e.number, "text": e.text, "start_s": e.start, "end_s": e.end}
+                         for e in trace]}
+    log = None
+    if mode == "dynamic":
+        if controller not in CONTROLLERS:
+            raise InputError(f"unknown controller {controller!r}; choose from {', '.join(CONTROLLERS)}")
+        plant = build_dynamics(robot, tool, Payload(cell.charge_kg, tool.T_flange_tcp[:3, 3]))
+        log = simulate(plant, CONTROLLERS[controller](plant, second_order_gains(12.0)), reference)
+        summary.update({k: v for k, v in metrics(log).items() if k not in ("settle_time_s", "overshoot_mm")})
+        summary["controller"] = controller
+        error = np.linalg.norm(log.position_error, axis=1) * 1000.0
+        points = []
+        for e in trace:
+            if e.text[:2] in ("J ", "L ", "C ", "A "):
+                k = min(int(round(e.end * 1000.0)), len(error) - 1)
+                points.append({"line": e.line, "point": e.text.split()[1], "error_mm": float(error[k])})
+        summary["points"] = points
+    return Run(program, trace, vc.time, reference, log, summary)

@@ -89,6 +89,22 @@ class PayloadAccelerationConstraint(toppra.constraint.LinearConstraint):
                                                None, gridpoints)
 
 
+class TcpSpeedConstraint(toppra.constraint.LinearConstraint):
+    """|v_TCP| = |J_v·J'|·ṡ ≤ v_max: an upper bound on x = ṡ² at each grid point."""
+
+    def __init__(self, dyn: DynamicsModel, v_max: float):
+        super().__init__()
+        if not (np.isfinite(v_max) and v_max > 0):
+            raise InputError(f"the TCP speed limit must be positive (m/s), got {v_max}")
+        self.dyn, self.data, self.v_max = dyn, dyn.create_data(), float(v_max)
+
+    def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
+        J, Js = path(gridpoints), path(gridpoints, 1)
+        speed = np.linalg.norm(tcp_acceleration(self.dyn, self.data, J, np.zeros_like(J), Js), axis=1)
+        x_max = np.where(speed > 1e-12, (self.v_max / np.maximum(speed, 1e-12)) ** 2, np.inf)
+        return None, None, None, None, None, None, np.stack([np.zeros_like(x_max), x_max], axis=1)
+
+
 @dataclass(frozen=True)
 class Limits:
     """What bounds a time-optimal motion: fractions of the datasheet speeds, of the assumed joint
@@ -99,6 +115,7 @@ class Limits:
     accel_scale: float = 1.0
     torque_scale: float = 1.0
     payload_accel: float | None = None
+    tcp_speed: float | None = None
     margin: float = 0.995
 
 
@@ -161,6 +178,8 @@ def time_optimal(dyn: DynamicsModel, waypoints: np.ndarray, limits: Limits = Lim
     if limits.payload_accel is not None:
         payload = PayloadAccelerationConstraint(dyn, m * limits.payload_accel)
         constraints.append(payload)
+    if limits.tcp_speed is not None:
+        constraints.append(TcpSpeedConstraint(dyn, m * limits.tcp_speed))
     grid = np.linspace(0.0, path.duration, (gridpoints or 200) + 1)
     if gridpoints is None and len(waypoints) > 10:
         knots = np.concatenate([path_parameter, 0.5 * (path_parameter[1:] + path_parameter[:-1])])
@@ -172,6 +191,7 @@ def time_optimal(dyn: DynamicsModel, waypoints: np.ndarray, limits: Limits = Lim
     law = TimeLaw.of(grid, s_dot, u)
     inside = law.t[:-1, None] + np.diff(law.t)[:, None] * np.array([0.0, 0.5, 1.0 - 1e-9])
     k = max(_slowdown_kinematic(path, law, times(law.duration, rate_hz), v, a),
+            _slowdown_tcp(dyn, path, law, inside.ravel(), limits.tcp_speed),
             _slowdown_dynamic(dyn, path, law, inside.ravel(), torque, payload, payload and payload.limit))
     t = times(k * law.duration, rate_hz)
     s, sd, sdd = law(t / k)
@@ -191,6 +211,16 @@ def _slowdown_kinematic(path, law, t, v, a) -> float:
     at the times t (speeds scale by 1/k, accelerations by 1/k²)."""
     _, J_dot, J_ddot = _derivatives(path, law, t)
     return float(np.sqrt(max(1.0, float(np.max(np.abs(J_dot) / v)) ** 2, float(np.max(np.abs(J_ddot) / a)))))
+
+
+def _slowdown_tcp(dyn, path, law, t, limit) -> float:
+    """The same for the TCP speed (it scales by 1/k)."""
+    if limit is None:
+        return 1.0
+    J, J_dot, _ = _derivatives(path, law, t)
+    data = dyn.create_data()
+    speed = np.linalg.norm(tcp_acceleration(dyn, data, J, np.zeros_like(J), J_dot), axis=1)
+    return max(1.0, float(np.max(speed)) / limit)
 
 
 def _slowdown_dynamic(dyn, path, law, t, torque, payload, payload_limit) -> float:
