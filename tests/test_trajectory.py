@@ -72,7 +72,7 @@ def test_fanuc_joint_move_is_synchronised_and_the_slowest_joint_sets_the_time(ic
         traj = joint_move(ic, start, goal, percent)
         _at_rest_at(traj, start, goal)
         speed = np.abs(traj.J_dot).max(axis=0) / (percent / 100 * ic.limits.speed)
-        accel = np.abs(traj.J_ddot).max(axis=0) / ic.drives.acceleration
+        accel = np.abs(traj.J_ddot).max(axis=0) / (percent / 100 * ic.drives.acceleration)
         assert speed.max() <= 1 + 1e-9 and accel.max() <= 1 + 1e-9
         assert max(speed.max(), accel.max()) > 1 - 1e-3
         moving = np.abs(goal - start) > 0

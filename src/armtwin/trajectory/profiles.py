@@ -2,9 +2,9 @@
 
 - quintic (the thesis's jtraj): trajectory/quintic.py.
 - trapezoid (LSPB, Corke's lspb): constant acceleration, cruise, constant deceleration.
-- joint_move: FANUC J motion at a % of the datasheet speeds: every joint follows one normalised trapezoid in s,
-  so all joints start and arrive together and the slowest joint, through its speed or acceleration limit,
-  sets the time.
+- joint_move: FANUC J motion at a % of the datasheet speeds (and, with a fixed acceleration time, of the
+  accelerations): every joint follows one normalised trapezoid in s, so all joints start and arrive together
+  and the slowest joint, through its speed or acceleration limit, sets the time.
 """
 
 from __future__ import annotations
@@ -75,7 +75,8 @@ def trapezoid(start, goal, duration: float, t, blend_fraction: float = 0.25):
 
 
 def synchronized_profile(robot: RobotModel, start, goal, percent: float) -> Trapezoid:
-    """The normalised trapezoid s ∈ [0, 1] of a FANUC J move: ṡ ≤ min_i p·v_i/|Δ_i|, s̈ ≤ min_i a_i/|Δ_i|."""
+    """The normalised trapezoid s ∈ [0, 1] of a FANUC J move: ṡ ≤ min_i p·v_i/|Δ_i|, s̈ ≤ min_i p·a_i/|Δ_i|.
+    The controller keeps its acceleration time when the speed is scaled, so p scales the acceleration too."""
     if not (np.isfinite(percent) and 0 < percent <= 100):
         raise InputError(f"J speed must be in (0, 100] %, got {percent}")
     delta = np.abs(np.asarray(goal, dtype=float) - np.asarray(start, dtype=float))
@@ -83,7 +84,7 @@ def synchronized_profile(robot: RobotModel, start, goal, percent: float) -> Trap
     if not np.any(moving):
         return Trapezoid(0.0, 1.0, 1.0)
     v = np.min(percent / 100.0 * robot.limits.speed[moving] / delta[moving])
-    a = np.min(robot.drives.acceleration[moving] / delta[moving])
+    a = np.min(percent / 100.0 * robot.drives.acceleration[moving] / delta[moving])
     return Trapezoid(1.0, float(v), float(a))
 
 
