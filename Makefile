@@ -30,6 +30,7 @@ bench: $(BENCH_STAMP)
 	$(BENCH_VENV)/bin/python benchmarks/ik.py
 	$(BENCH_VENV)/bin/python benchmarks/simulate.py
 	$(BENCH_VENV)/bin/python benchmarks/trajectory.py
+	$(BENCH_VENV)/bin/python benchmarks/tp.py
 
 clean:
 	rm -rf $(VENV) $(BENCH_VENV) out

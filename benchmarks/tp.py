@@ -1,0 +1,102 @@
+"""TP parsing and checking speed over the whole corpus (shared/corpus/tp), against lark alone.
+
+armtwin parses each instruction shape and /POS layout once (numbers and comments vary within a shape); the
+baseline runs lark's LALR parser of the same grammar on every instruction and record of the same files in the
+same run. Target: at least 2 MB/s of parsing.
+
+Run: make bench, or python benchmarks/tp.py [--json] [--repeats N] [--corpus DIR].
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import sys
+from pathlib import Path
+
+from common import best_time, print_table
+
+from armtwin import load_robot
+from armtwin.cell import load_cell
+from armtwin.errors import ParseError
+from armtwin.tp import parse_text
+from armtwin.tp.check import check
+from armtwin.tp.parse import _layout, _shape_tree, grammar
+from armtwin.tp.session import cell_frames
+
+DEFAULT_CORPUS = Path(os.environ.get("ARMTWIN_SHARED", Path(__file__).resolve().parents[2] / "shared")) / "corpus" / "tp"
+_MN_LINE = re.compile(r"^\s*\d*\s*:(.*);", re.M)
+_RECORD = re.compile(r"P\[[^\]]*\]\s*\{.*?\}\s*;", re.S)
+
+
+def parse_all(texts):
+    programs = []
+    for text in texts:
+        try:
+            programs.append(parse_text(text))
+        except ParseError:
+            pass
+    return programs
+
+
+def lark_alone(texts):
+    """The grammar on every instruction and /POS record, no caching (what a plain lark parser costs)."""
+    parser = grammar()
+    for text in texts:
+        for content in _MN_LINE.findall(text):
+            content = content.strip()
+            if content and not content.startswith(("!", "//", "--")):
+                try:
+                    parser.parse(content, start="statement")
+                except Exception:
+                    pass
+        for record in _RECORD.findall(text):
+            try:
+                parser.parse(record, start="pos_record")
+            except Exception:
+                pass
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--json", action="store_true", help="print one JSON line")
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--corpus", type=Path, default=DEFAULT_CORPUS)
+    args = parser.parse_args()
+    files = sorted(args.corpus.glob("*/*.LS"))
+    if not files:
+        print(f"no .LS files under {args.corpus} (set ARMTWIN_SHARED or --corpus)", file=sys.stderr)
+        return 2
+    texts = [f.read_bytes().decode("latin-1") for f in files]
+    size = sum(len(t.encode("latin-1")) for t in texts)
+    cell = load_cell()
+    robot, frames = load_robot(cell.robot), cell_frames(cell)
+    grammar()
+
+    def cold_parse():
+        _shape_tree.cache_clear()
+        _layout.cache_clear()
+        return parse_all(texts)
+
+    def cold_parse_and_check():
+        for program in cold_parse():
+            check(program, robot, frames)
+
+    parse_s = best_time(cold_parse, args.repeats)
+    check_s = best_time(cold_parse_and_check, args.repeats)
+    lark_s = best_time(lambda: lark_alone(texts), max(1, args.repeats // 2))
+    result = {"files": len(files), "bytes": size, "parse_mb_s": size / 1e6 / parse_s,
+              "parse_and_check_mb_s": size / 1e6 / check_s, "lark_alone_mb_s": size / 1e6 / lark_s,
+              "speedup_vs_lark_alone": lark_s / parse_s}
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print_table("armtwin TP parsing and checking over the corpus, cold caches, against lark alone (best of repeats)",
+                    result)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
