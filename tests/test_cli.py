@@ -109,9 +109,14 @@ def test_robot_show_and_urdf(tmp_path):
 def test_demo_writes_its_figures(tmp_path):
     result = run("demo", "--out", str(tmp_path))
     assert result.returncode == 0, result.stderr
-    for name in ("standard_poses.png", "ik_branches.png", "workspace_slice.png"):
+    for name in ("standard_poses.png", "ik_branches.png", "workspace_slice.png", "cycle_xyz.png", "hot_transfer.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "100.0% of poses" in result.stdout
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert 50.0 < metrics["cycle_time_s"] < 70.0 and metrics["check_ok"]
+    assert metrics["max_error_mm"] < 1.0 and len(metrics["points"]) == 17
+    html = (tmp_path / "report.html").read_text()
+    assert html.startswith("<!doctype html>") and "data:image/png;base64," in html and "src=\"http" not in html
 
 
 def test_simulate_json_has_the_metrics_and_beats_the_thesis(tmp_path):

@@ -23,6 +23,27 @@ from armtwin.tp.session import builtin_program_path, check_files, default_io_pat
 THESIS_POINT_INTERVAL_S = 2.0
 
 
+def _timing_figure(run, path: Path) -> Path:
+    """Joints, TCP speed and charge acceleration of the cycle's motion: TP semantics (each line's own motion,
+    one after the other) beside the thesis's timing (each point reached 2 s after the previous, quintic)."""
+    from armtwin.cell import load_cell
+    from armtwin.dynamics import Payload, build_dynamics
+    from armtwin.model import load_robot
+    from armtwin.report.trajectory_figures import motion_figure
+    from armtwin.trajectory import Trajectory, concatenate, quintic, times
+
+    cell = load_cell()
+    robot = load_robot(cell.robot)
+    tool = robot.tool(cell.tool)
+    dyn = build_dynamics(robot, tool, Payload(cell.charge_kg, tool.T_flange_tcp[:3, 3]))
+    tp = concatenate([traj for _, traj in run.motions])
+    ends = [run.motions[0][1].J[0]] + [traj.J[-1] for _, traj in run.motions]
+    t = times(THESIS_POINT_INTERVAL_S)
+    thesis = concatenate([Trajectory(t, *quintic(a, b, THESIS_POINT_INTERVAL_S, t)) for a, b in zip(ends[:-1], ends[1:])])
+    return motion_figure(dyn, {"TP semantics": tp, "thesis: a point every 2 s": thesis}, path,
+                         "the press cycle's motion")
+
+
 def run_main_job(folder: Path, console: Console) -> dict:
     """Check, run and report the thesis program; returns the metrics written to metrics.json."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -42,6 +63,8 @@ def run_main_job(folder: Path, console: Console) -> dict:
             (cf.xy_path_figure({"workspace": log}, folder / "cycle_xy.png", "one cycle: X/Y path (fig. 5.18)"),
              "X/Y path (fig. 5.18)"),
         ]
+        figures.append((_timing_figure(run, folder / "cycle_timing.png"),
+                        "the cycle's motion with TP semantics beside the thesis's points every 2 s"))
         progress.update(task, advance=1, description="writing the report")
         motions = [line for line in s["lines"] if line["text"][:2] in ("J ", "L ", "C ", "A ")]
         thesis_motion = THESIS_POINT_INTERVAL_S * len(motions)

@@ -56,8 +56,8 @@ def default_io_path() -> Path:
 
 @dataclass(frozen=True)
 class Run:
-    """A finished run: the trace, the cycle time, the joint reference of the whole cycle, and — in dynamic
-    mode — the simulation log and its metrics."""
+    """A finished run: the trace, the cycle time, the joint reference of the whole cycle, the motions (start
+    time, trajectory), and — in dynamic mode — the simulation log and its metrics."""
 
     program: Program
     trace: list
@@ -65,6 +65,7 @@ class Run:
     reference: object
     log: object | None
     summary: dict
+    motions: tuple = ()
 
 
 def joint_timeline(robot, motions, duration: float, J0, rate_hz: float = 1000.0):
@@ -128,4 +129,4 @@ def run_program(path: Path, cell_name: str | None = None, io_path: Path | None =
                 k = min(int(round(e.end * 1000.0)), len(error) - 1)
                 points.append({"line": e.line, "point": e.text.split()[1], "error_mm": float(error[k])})
         summary["points"] = points
-    return Run(program, trace, vc.time, reference, log, summary)
+    return Run(program, trace, vc.time, reference, log, summary, tuple(vc.motions))

@@ -49,10 +49,11 @@ def times(duration: float, rate_hz: float = DEFAULT_RATE_HZ) -> np.ndarray:
 
 
 def concatenate(parts: list[Trajectory]) -> Trajectory:
-    """Trajectories one after the other (each starting where the previous ended); samples are resampled onto
-    one uniform grid of the first part's rate by linear interpolation between the parts' samples."""
+    """Trajectories one after the other (each starting where the previous ended; parts of zero duration are
+    dropped); samples are resampled onto one uniform grid of the first part's rate by linear interpolation."""
+    parts = [p for p in parts if p.duration > 0]
     if not parts:
-        raise InputError("nothing to concatenate")
+        raise InputError("nothing to concatenate: every part has zero duration")
     rate = 1.0 / parts[0].dt
     offsets = np.cumsum([0.0] + [p.duration for p in parts[:-1]])
     t_all = np.concatenate([p.t + o for p, o in zip(parts, offsets)])
