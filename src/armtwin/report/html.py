@@ -10,8 +10,17 @@ from pathlib import Path
 def table(headers: list[str], rows: list[list]) -> str:
     """An HTML table (cells escaped)."""
     head = "".join(f"<th>{html.escape(str(h))}</th>" for h in headers)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in rows)
+    body = "".join("<tr>" + "".join(f"<td{'' if _numeric(c) else ' class=t'}>{html.escape(str(c))}</td>" for c in row)
+                   + "</tr>" for row in rows)
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def _numeric(cell) -> bool:
+    try:
+        float(str(cell).split(" / ")[0])
+        return True
+    except ValueError:
+        return False
 
 
 def figure(path: Path, caption: str) -> str:
@@ -25,7 +34,7 @@ def page(title: str, sections: list[tuple[str, str]]) -> str:
     """The whole document; each section is (heading, inner HTML)."""
     style = ("body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}"
              "table{border-collapse:collapse;margin:1em 0;font-size:14px}td,th{border:1px solid #ccc;padding:3px 8px;"
-             "text-align:right}th{background:#f0f0f0}figure{margin:1em 0}img{max-width:100%}"
+             "text-align:right}td.t{text-align:left}th{background:#f0f0f0}figure{margin:1em 0}img{max-width:100%}"
              "figcaption{font-size:13px;color:#555}h1{font-size:24px}h2{font-size:18px;margin-top:1.6em}")
     body = "".join(f"<h2>{html.escape(h)}</h2>{content}" for h, content in sections)
     return (f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"

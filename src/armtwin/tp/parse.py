@@ -70,16 +70,6 @@ def canonical_text(content: str) -> str:
     return "".join(out).strip()
 
 
-def _instruction_placeholder(part: str) -> str:
-    if part.startswith("MESSAGE["):
-        return "MESSAGE[]"
-    if part.startswith("'"):
-        return "''"
-    if part.startswith(":"):
-        return ":"
-    return "0"
-
-
 @lru_cache(maxsize=8192)
 def _shape_tree(shape: str):
     """Parse one instruction shape (cached: lines of one shape differ only in numbers and comments)."""
@@ -107,7 +97,7 @@ def _statement(content: str):
     """(kind, canonical text, tree builder) of one instruction; the tree is filled in when first used."""
     text = canonical_text(content)
     values = _INSTRUCTION_VARYING.findall(text)
-    shape = _INSTRUCTION_VARYING.sub(lambda m: _instruction_placeholder(m.group(0)), text)
+    shape = _INSTRUCTION_VARYING.sub(lambda m: _placeholder(m.group(0)), text)
     try:
         layout = _shape_tree(shape)
     except UnexpectedInput:
@@ -351,6 +341,9 @@ def _record(text: str, row: int) -> PositionRecord:
 
 
 def _placeholder(part: str) -> str:
+    """What a varying part becomes in a shape: an empty message, string or comment, '*' or the number 0."""
+    if part.startswith("MESSAGE["):
+        return "MESSAGE[]"
     if part.startswith("'"):
         return "''"
     if part.startswith(":"):
