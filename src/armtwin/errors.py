@@ -37,5 +37,5 @@ class ParseError(ArmtwinError):
 
     def __init__(self, source: str, line: int, col: int, message: str, text: str = ""):
         self.source, self.line, self.col, self.message, self.text = source, line, col, message, text
-        where = f"{source}:{line}:{col}: {message}"
+        where = f"{source}:{line}:{col}: {message}" if line > 0 else f"{source}: {message}"
         super().__init__(f"{where}\n    {text}\n    {' ' * max(col - 1, 0)}^" if text else where)

@@ -65,9 +65,9 @@ class Cell:
 
 
 def builtin_cells() -> list[str]:
-    """Names of the cell files shipped in the package."""
+    """Names of the cell files shipped in the package (a cell's I/O script, NAME_io.toml, is not a cell)."""
     folder = resources.files("armtwin") / "cells"
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml") and not p.name.endswith("_io.toml"))
 
 
 def load_cell(name_or_path: str | Path | None = None) -> Cell:
