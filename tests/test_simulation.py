@@ -88,7 +88,8 @@ def test_workspace_law_is_thesis_eq_5_5(plant, ic, rng):
         q = ref.J[k] @ D.T + rng.normal(0, 1e-3, 6)
         v = ref.J_dot[k] @ D.T + rng.normal(0, 1e-2, 6)
         tau = np.empty(6)
-        kernel.control_torque(1, km, b, k, np.hstack([q, v]), K, ff, p_d, R_d, False, tau)
+        kernel.control_torque(1, km, b, k, np.hstack([q, v]), K, ff, p_d, R_d, ref.J @ D.T, np.zeros((6, 6)),
+                              np.zeros(6), 1e-3, False, tau)
         Jac = pin.computeFrameJacobian(plant.pin, data, q, plant.tcp_frame, pin.LOCAL_WORLD_ALIGNED)
         pin.computeJointJacobiansTimeVariation(plant.pin, data, q, v)
         J_dot = pin.getFrameJacobianTimeVariation(plant.pin, data, plant.tcp_frame, pin.LOCAL_WORLD_ALIGNED)
@@ -117,7 +118,8 @@ def test_computed_torque_law_is_thesis_eq_5_2(plant, ic, rng):
         q = ref.J[k] @ D.T + rng.normal(0, 1e-3, 6)
         v = ref.J_dot[k] @ D.T + rng.normal(0, 1e-2, 6)
         tau = np.empty(6)
-        kernel.control_torque(0, km, b, k, np.hstack([q, v]), K, ff, p_d, R_d, False, tau)
+        kernel.control_torque(0, km, b, k, np.hstack([q, v]), K, ff, p_d, R_d, ref.J @ D.T, np.zeros((6, 6)),
+                              np.zeros(6), 1e-3, False, tau)
         e, e_dot = q - ref.J[k] @ D.T, v - ref.J_dot[k] @ D.T
         a = ref.J_ddot[k] @ D.T - GAINS.kv * e_dot - GAINS.kp * e  # equal gains: D·K·D⁻¹ = K
         assert np.allclose(tau, pin.rnea(plant.pin, data, q, v, a), rtol=1e-10, atol=1e-7)
@@ -194,6 +196,20 @@ def test_model_mismatch_degrades_but_stays_stable(plant, ic):
     assert off["max_error_mm"] > 2 * exact["max_error_mm"]
     assert off["final_error_mm"] > 1.0
     assert np.abs(log.J_dot[-100:]).max() < 1e-2  # coming to rest again: stable
+
+
+def test_integral_action_removes_the_offset_of_a_wrong_model(plant, ic):
+    from armtwin.control import integral_gains
+
+    ref = point_to_point(ic, plant.tool, cartesian=False, spec=PointToPoint(total=4.0))
+    wrong = with_changes(plant, Payload(0.0), inertia_scale=0.8, friction_scale=0.5)
+    without = metrics(simulate(plant, ComputedTorque(wrong, GAINS), ref), goal=ref.T[-1, :3, 3])
+    with_integral = metrics(simulate(plant, ComputedTorque(wrong, integral_gains(15.0)), ref), goal=ref.T[-1, :3, 3])
+    assert without["final_error_mm"] > 1.0
+    assert with_integral["final_error_mm"] < 0.1 and with_integral["settle_time_s"] < 3.0
+    exact = metrics(simulate(plant, Workspace(plant, integral_gains(12.0)), point_to_point(ic, plant.tool, True)),
+                    goal=ref.T[-1, :3, 3])
+    assert exact["settle_time_s"] < 1.5 and exact["overshoot_mm"] <= 0.5
 
 
 def test_saturation_holds_the_limits(ic):

@@ -79,14 +79,16 @@ def run_control_demo(model: RobotModel, folder: Path, console: Console) -> list[
 
     console.rule("robustness: the controller's model misses the charge, has 80 % inertia and half the friction")
     table = Table()
-    for name in ("controller", "settle to 1 mm s", "max error mm", "final error mm", "torque use"):
+    for name in ("controller", "gains", "settle to 1 mm s", "max error mm", "final error mm", "torque use"):
         table.add_column(name, justify="right")
     for controller in ("computed-torque", "workspace"):
-        _, m = run_experiment(model, Experiment(controller=controller, payload_kg=50.0, mismatch=ROBUSTNESS))
-        table.add_row(controller, _num(m["settle_time_s"]), _num(m["max_error_mm"]), _num(m["final_error_mm"]),
-                      _num(m["max_torque_ratio"], 2))
+        for label, extra in (("ω_n 12, ζ 1", {}), ("integral, (s + 15)³", {"integral": True, "omega_n": 15.0})):
+            _, m = run_experiment(model, Experiment(controller=controller, payload_kg=50.0, mismatch=ROBUSTNESS,
+                                                    duration=4.0, **extra))
+            table.add_row(controller, label, _num(m["settle_time_s"]), _num(m["max_error_mm"]),
+                          _num(m["final_error_mm"]), _num(m["max_torque_ratio"], 2))
     console.print(table)
-    console.print("with a 50 kg charge the controller does not know of: no integral action, so a gravity offset stays")
+    console.print("a 50 kg charge the controller does not know of leaves a gravity offset; integral action removes it")
 
     console.rule("collapse: zero torque from qn (thesis §4.5.3.1, fdyn); no joint stops or floor are modelled")
     log, m = run_experiment(model, Experiment(scenario="collapse", duration=0.5))

@@ -193,6 +193,8 @@ def simulate_command(
                                            help="controller model errors, e.g. payload=0,inertia=0.9,friction=0.5"),
     omega: float = typer.Option(12.0, "--omega", help="closed-loop natural frequency ω_n, rad/s"),
     zeta: float = typer.Option(1.0, "--zeta", help="damping ratio (1 = critically damped)"),
+    integral: bool = typer.Option(False, "--integral", help="integral action, poles at (s + ω_n)³ (removes the "
+                                                             "offset a wrong model leaves; --zeta is not used)"),
     duration: Optional[float] = typer.Option(None, "--duration", help="simulated time, s (default per scenario)"),
     substeps: int = typer.Option(1, "--substeps", help="plant integration steps per 1 ms control tick"),
     integrator: str = typer.Option("euler", "--integrator", help="euler (semi-implicit) or rk4"),
@@ -205,7 +207,7 @@ def simulate_command(
 
     model = load_robot(robot)
     exp = Experiment(scenario=scenario, controller=controller, payload_kg=payload, mismatch=Mismatch.parse(mismatch),
-                     omega_n=omega, zeta=zeta, duration=duration,
+                     omega_n=omega, zeta=zeta, integral=integral, duration=duration,
                      settings=Settings(substeps=substeps, integrator=integrator))
     log, result = run_experiment(model, exp)
     if plot is not None:

@@ -5,10 +5,11 @@ turns a reference into the arrays the compiled loop evaluates each tick (simulat
 """
 
 from armtwin.control.computed_torque import ComputedTorque
-from armtwin.control.gains import Gains, second_order_gains
+from armtwin.control.gains import Gains, integral_gains, second_order_gains
 from armtwin.control.pd_gravity import PDGravity, ZeroTorque
 from armtwin.control.workspace import Workspace
 
 CONTROLLERS = {"computed-torque": ComputedTorque, "workspace": Workspace, "pd-gravity": PDGravity}
 
-__all__ = ["CONTROLLERS", "ComputedTorque", "Gains", "PDGravity", "Workspace", "ZeroTorque", "second_order_gains"]
+__all__ = ["CONTROLLERS", "ComputedTorque", "Gains", "PDGravity", "Workspace", "ZeroTorque", "integral_gains",
+           "second_order_gains"]

@@ -26,6 +26,11 @@ class ComputedTorque:
     def __init__(self, model: DynamicsModel, gains: Gains, compensate_friction: bool = True):
         self.model, self.gains, self.compensate_friction = model, gains, compensate_friction
 
+    def integral_gain(self) -> np.ndarray:
+        """K_i on the serial joints, D·K_i·D⁻¹ (zero without integral action)."""
+        ki = np.zeros(6) if self.gains.ki is None else self.gains.ki
+        return D @ np.diag(ki) @ D_INV
+
     def law(self, reference):
         """(K, feedforward, p_d, R_d) for the kernel: a = ff_k − K·x with K = [D·K_p·D⁻¹, D·K_v·D⁻¹]."""
         K = np.hstack([D @ np.diag(self.gains.kp) @ D_INV, D @ np.diag(self.gains.kv) @ D_INV])

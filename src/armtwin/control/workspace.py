@@ -24,6 +24,10 @@ class Workspace:
     def __init__(self, model: DynamicsModel, gains: Gains, compensate_friction: bool = True):
         self.model, self.gains, self.compensate_friction = model, gains, compensate_friction
 
+    def integral_gain(self) -> np.ndarray:
+        """K_i per Cartesian axis (zero without integral action)."""
+        return np.diag(np.zeros(6) if self.gains.ki is None else self.gains.ki)
+
     def law(self, reference):
         """(K, feedforward, p_d, R_d) for the kernel: K rows are K_p and K_v per axis, ff = ẍ_d + K_v·ẋ_d."""
         K = np.zeros((6, 12))

@@ -333,13 +333,16 @@ def _saturate_pendant(tau_q, lower, upper, tau_J):
 
 
 @njit
-def control_torque(kind, ckm, b, k, x, K, feedforward, p_d, R_d, compensate, tau):
+def control_torque(kind, ckm, b, k, x, K, feedforward, p_d, R_d, q_d, Ki, integral, dt, compensate, tau):
     """One tick of the control law on the measured serial state x = (q, q̇); serial torques into tau.
 
-    computed torque (thesis eq. 5.2): τ = RNEA(q, q̇, ff_k − K·x), ff = q̈_d + K_p·q_d + K_v·q̇_d;
-    workspace (eqs. 5.3–5.5): τ = RNEA(q, q̇, J⁻¹·(ff_k − K_v·J·q̇ − K_p·e − J̇·q̇)), ff = ẍ_d + K_v·ẋ_d,
+    computed torque (thesis eq. 5.2): τ = RNEA(q, q̇, ff_k − K·x − K_i·∫e), ff = q̈_d + K_p·q_d + K_v·q̇_d,
+        e = q − q_d;
+    workspace (eqs. 5.3–5.5): τ = RNEA(q, q̇, J⁻¹·(ff_k − K_v·J·q̇ − K_p·e − K_i·∫e − J̇·q̇)), ff = ẍ_d + K_v·ẋ_d,
         e = (p − p_d, log(R·R_dᵀ)), K rows 0 and 1 hold K_p and K_v per Cartesian axis;
     PD + gravity: τ = ff_k − K·x + G(q), ff = K·x_d;  zero: τ = 0.
+    K_i = 0 is the thesis's law; with integral action the error integral (in `integral`) removes the offset a
+    wrong model leaves.
     """
     q, v = x[:6], x[6:]
     if kind == CONTROL_ZERO:
@@ -352,7 +355,9 @@ def control_torque(kind, ckm, b, k, x, K, feedforward, p_d, R_d, compensate, tau
         tau += feedforward[k] - K @ x
         return
     if kind == CONTROL_COMPUTED_TORQUE:
-        a = feedforward[k] - K @ x
+        for i in range(6):
+            integral[i] += dt * (q[i] - q_d[k, i])
+        a = feedforward[k] - K @ x - Ki @ integral
     else:
         J = np.empty((6, 6))
         dJv = np.empty(6)
@@ -365,7 +370,9 @@ def control_torque(kind, ckm, b, k, x, K, feedforward, p_d, R_d, compensate, tau
                 R_err[r, col] = b.Rw[6, r, 0] * R_d[k, col, 0] + b.Rw[6, r, 1] * R_d[k, col, 1] \
                     + b.Rw[6, r, 2] * R_d[k, col, 2]
         e[3:] = _log3(R_err)
-        a = np.linalg.solve(J, feedforward[k] - K[1, :6] * (J @ v) - K[0, :6] * e - dJv)
+        for i in range(6):
+            integral[i] += dt * e[i]
+        a = np.linalg.solve(J, feedforward[k] - K[1, :6] * (J @ v) - K[0, :6] * e - Ki @ integral - dJv)
     _rnea(ckm, b, v, a, 1.0, tau)
     if compensate:
         _friction_serial(ckm, v, tau)
@@ -417,13 +424,15 @@ def _advance(pkm, b, M, x, tau_q, h, substeps, rk4, out):
 
 
 @njit
-def run(kind, ckm, pkm, K, feedforward, p_d, R_d, compensate, X, tau_log, lower, upper, h, substeps, rk4,
+def run(kind, ckm, pkm, K, feedforward, p_d, R_d, q_d, Ki, compensate, X, tau_log, lower, upper, h, substeps, rk4,
         noise, resolution, bc, bp):
     """Fill X (N+1, 12; X[0] is the start) and tau_log (N, 6, pendant torques after saturation); returns the
     first tick whose state is not finite, or −1."""
     measured = np.empty(12)
     tau_q = np.empty(6)
     M = np.empty((6, 6))
+    integral = np.zeros(6)
+    dt = h * substeps
     for k in range(tau_log.shape[0]):
         x = X[k]
         for i in range(12):
@@ -431,7 +440,7 @@ def run(kind, ckm, pkm, K, feedforward, p_d, R_d, compensate, X, tau_log, lower,
         if resolution > 0.0:
             for i in range(6):
                 measured[i] = np.round(measured[i] / resolution) * resolution
-        control_torque(kind, ckm, bc, k, measured, K, feedforward, p_d, R_d, compensate, tau_q)
+        control_torque(kind, ckm, bc, k, measured, K, feedforward, p_d, R_d, q_d, Ki, integral, dt, compensate, tau_q)
         _saturate_pendant(tau_q, lower, upper, tau_log[k])
         _advance(pkm, bp, M, x, tau_q, h, substeps, rk4, X[k + 1])
         if not np.all(np.isfinite(X[k + 1])):

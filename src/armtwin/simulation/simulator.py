@@ -94,8 +94,10 @@ def simulate(plant: DynamicsModel, controller, reference: Reference, settings: S
     limit = plant.drives.torque_limit
     lower, upper = (-limit, limit) if settings.saturate else (np.full(6, -np.inf), np.full(6, np.inf))
     K, feedforward, p_d, R_d = controller.law(reference)
+    Ki = getattr(controller, "integral_gain", lambda: np.zeros((6, 6)))()
     failed = kernel.run(controller.kind, KernelModel.of(controller.model), KernelModel.of(plant), K,
                         np.ascontiguousarray(feedforward), np.ascontiguousarray(p_d), np.ascontiguousarray(R_d),
+                        np.ascontiguousarray(reference.J @ D.T), np.ascontiguousarray(Ki),
                         bool(controller.compensate_friction), X, tau_log, lower, upper,
                         reference.dt / settings.substeps, settings.substeps, settings.integrator == "rk4",
                         _noise(settings.sensors, n + 1), float(settings.sensors.resolution),

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armtwin.control import CONTROLLERS, ZeroTorque, second_order_gains
+from armtwin.control import CONTROLLERS, ZeroTorque, integral_gains, second_order_gains
 from armtwin.dynamics import Payload, build_dynamics, gravity, with_changes
 from armtwin.errors import InputError
 from armtwin.model.robot import RobotModel
@@ -65,6 +65,7 @@ class Experiment:
     mismatch: Mismatch = Mismatch()
     omega_n: float = 12.0
     zeta: float = 1.0
+    integral: bool = False
     duration: float | None = None
     settings: Settings = Settings()
     tool: str | None = "gripper"
@@ -86,7 +87,7 @@ def run_experiment(robot: RobotModel, exp: Experiment) -> tuple[Log, dict]:
     mis = exp.mismatch
     believed = charge if mis.payload_kg is None else Payload(mis.payload_kg, charge.com)
     model = plant if mis.none else with_changes(plant, believed, mis.inertia_scale, mis.friction_scale)
-    gains = second_order_gains(exp.omega_n, exp.zeta)
+    gains = integral_gains(exp.omega_n) if exp.integral else second_order_gains(exp.omega_n, exp.zeta)
     goal = None
     if exp.scenario == "point-to-point":
         spec = PointToPoint() if exp.duration is None else PointToPoint(total=exp.duration)
@@ -100,7 +101,8 @@ def run_experiment(robot: RobotModel, exp: Experiment) -> tuple[Log, dict]:
     log = simulate(plant, controller, reference, exp.settings)
     result = metrics(log, goal)
     result.update(scenario=exp.scenario, controller=controller.name, payload_kg=exp.payload_kg,
-                  omega_n=exp.omega_n, zeta=exp.zeta, mismatch=vars(mis) if not mis.none else None)
+                  omega_n=exp.omega_n, zeta=exp.zeta, integral=exp.integral,
+                  mismatch=vars(mis) if not mis.none else None)
     if exp.scenario == "collapse":
         result["tcp_drop_mm"] = float(log.T[0, 2, 3] - log.T[-1, 2, 3]) * 1000.0
     return log, result
