@@ -98,7 +98,7 @@ def test_corpus_round_trips_and_controller_exports_are_reproduced():
         text = write(program)
         assert parse_text(text, str(path)) == program, path
         identical += text == path.read_bytes().decode("latin-1")
-    assert identical >= 16
+    assert identical >= 19
     for name in IDENTICAL:
         path = root / name
         assert write(parse_file(path)) == path.read_bytes().decode("latin-1"), name

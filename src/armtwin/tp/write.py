@@ -65,8 +65,9 @@ def write_position(record: PositionRecord) -> list[str]:
 
 #: TB/TA/DB/DA times and distances, printed right-aligned in 7 columns (`TB    .10sec`).
 _TIMED = re.compile(r"\b(TB|TA|DB|DA) (-?[\d.]+)(sec|mm)\b")
-#: Instructions a controller closes with four spaces before the ';', as it does motion.
-LONG_END_KINDS = ("call", "run", "wait_condition")
+#: Instructions a controller closes with four spaces before the ';', as it does motion (a CALL or RUN with
+#: arguments is closed with one).
+LONG_END_KINDS = ("call", "run", "wait_condition", "condition_stmt")
 LONG_END = "    ;"
 
 
@@ -89,7 +90,8 @@ def write_instruction(ins: Instruction, number: int) -> list[str]:
         number = ins.text[len("WAIT"):-len("(sec)")].strip()
         lines = [f"{head}  WAIT{number:>7}(sec) ;"]
     else:
-        lines = [f"{head}  {ins.text}{LONG_END if ins.kind in LONG_END_KINDS else ' ;'}"]
+        long_end = ins.kind in LONG_END_KINDS and not (ins.kind in ("call", "run") and ins.text.endswith(")"))
+        lines = [f"{head}  {ins.text}{LONG_END if long_end else ' ;'}"]
     if ins.trailing:
         lines[-1] += f" {ins.trailing}"
     if ins.logic:
