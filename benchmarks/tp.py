@@ -24,7 +24,7 @@ from armtwin.errors import ParseError
 from armtwin.tp import parse_text
 from armtwin.tp.check import check
 from armtwin.tp.parse import _layout, _shape_tree, grammar
-from armtwin.tp.session import cell_frames
+from armtwin.cell.programs import cell_frames
 
 DEFAULT_CORPUS = Path(os.environ.get("ARMTWIN_SHARED", Path(__file__).resolve().parents[2] / "shared")) / "corpus" / "tp"
 _MN_LINE = re.compile(r"^\s*\d*\s*:(.*);", re.M)

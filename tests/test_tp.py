@@ -18,7 +18,7 @@ from armtwin.errors import ParseError
 from armtwin.tp import parse_file, parse_instruction, parse_text
 from armtwin.tp.check import Frames, check
 from armtwin.tp.interpreter import Deadlock, IOScript, VirtualController
-from armtwin.tp.session import builtin_program_path, cell_frames, default_io_path
+from armtwin.cell.programs import builtin_program_path, cell_frames, default_io_path
 from armtwin.tp.write import write
 
 from conftest import shared_path

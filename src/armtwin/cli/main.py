@@ -412,7 +412,7 @@ def tp_check(
     as_json: bool = JsonOpt,
 ):
     """Report what would fail or fault on a controller; exit 1 when there is an error."""
-    from armtwin.tp.session import check_files
+    from armtwin.cell.programs import check_files
 
     try:
         report = check_files(files, cell)
@@ -456,7 +456,7 @@ def tp_run(
     as_json: bool = JsonOpt,
 ):
     """Run a program on the virtual controller: a trace of every line with its times."""
-    from armtwin.tp.session import builtin_program_path, default_io_path, run_program
+    from armtwin.cell.programs import builtin_program_path, default_io_path, run_program
 
     path = file if file is not None else builtin_program_path()
     io_path = io if io is not None else (default_io_path() if file is None else None)

@@ -18,7 +18,7 @@ from rich.table import Table
 
 from armtwin.report import control_figures as cf
 from armtwin.report.html import figure, page, table
-from armtwin.tp.session import builtin_program_path, check_files, default_io_path, run_program
+from armtwin.cell.programs import builtin_program_path, check_files, default_io_path, run_program
 
 THESIS_POINT_INTERVAL_S = 2.0
 

@@ -1,4 +1,6 @@
-"""What the `tp` commands share: programs with the cell that judges them."""
+"""TP programs in a cell: judged with its frames, run with its I/O script (what the `tp` commands do).
+
+This sits in the cell layer, above `tp`: the cell knows its user frames, tools and I/O, the TP layer does not."""
 
 from __future__ import annotations
 
