@@ -25,6 +25,17 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def _finish_xyz(fig, axes, ylabel: str, title: str, path: Path) -> Path:
+    """Labels, grid, legend and title of an X, Y, Z stack of axes against time; saves it."""
+    for name, ax in zip(AXES, axes):
+        ax.set_ylabel(ylabel.format(name))
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right")
+    axes[0].set_title(title)
+    axes[-1].set_xlabel("t (s)")
+    return _save(fig, path)
+
+
 def xy_path_figure(logs: dict[str, Log], path: Path, title: str) -> Path:
     """Desired and actual TCP paths in the X/Y plane (thesis figs. 5.4, 5.9, 5.14)."""
     fig, ax = plt.subplots(figsize=(6.4, 5.6))
@@ -53,15 +64,10 @@ def xyz_error_figure(logs: dict[str, Log], path: Path, title: str) -> Path:
         e = m_to_mm(log.position_error)
         for i, ax in enumerate(axes):
             ax.plot(log.t, e[:, i], lw=1.3, label=label)
-    for i, ax in enumerate(axes):
+    for ax in axes:
         ax.axhline(1.0, color="grey", lw=0.6, ls=":")
         ax.axhline(-1.0, color="grey", lw=0.6, ls=":")
-        ax.set_ylabel(f"{AXES[i]} error (mm)")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right")
-    axes[0].set_title(title)
-    axes[-1].set_xlabel("t (s)")
-    return _save(fig, path)
+    return _finish_xyz(fig, axes, "{} error (mm)", title, path)
 
 
 def xyz_tracking_figure(log: Log, path: Path, title: str) -> Path:
@@ -71,12 +77,7 @@ def xyz_tracking_figure(log: Log, path: Path, title: str) -> Path:
     for i, ax in enumerate(axes):
         ax.plot(log.t, d[:, i], "k--", lw=1.0, label="desired")
         ax.plot(log.t, p[:, i], lw=1.4, label="actual")
-        ax.set_ylabel(f"{AXES[i]} (mm)")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right")
-    axes[0].set_title(title)
-    axes[-1].set_xlabel("t (s)")
-    return _save(fig, path)
+    return _finish_xyz(fig, axes, "{} (mm)", title, path)
 
 
 def joint_error_figure(log: Log, path: Path, title: str) -> Path:

@@ -27,6 +27,10 @@ from armtwin.tp.ast import Instruction, PositionGroup, Program
 MAX_LINEAR_MM_S = 2000.0
 
 
+#: Block instructions and their ends: opener kind → (closer kind, opener text, closer text).
+BLOCKS = {"if_then": ("endif_stmt", "IF ... THEN", "ENDIF"), "for_stmt": ("endfor_stmt", "FOR", "ENDFOR")}
+
+
 @dataclass(frozen=True)
 class Diagnostic:
     line: int
@@ -98,7 +102,7 @@ def check(program: Program, robot: RobotModel | None = None, frames: Frames | No
         if ins.trailing:
             out.append(Diagnostic(ins.line, ins.col, "warning", "text-after-semicolon",
                                   f"text after ';' is not part of the instruction: {ins.trailing!r}"))
-    depth_if, depth_for = [], []
+    open_blocks = {opener: [] for opener in BLOCKS}
     for ins in program.instructions:
         for n in _label_uses(ins):
             if n not in labels:
@@ -113,24 +117,17 @@ def check(program: Program, robot: RobotModel | None = None, frames: Frames | No
         if ins.kind.startswith("motion"):
             out += _motion_checks(ins, MAX_LINEAR_MM_S if robot is None or robot.tcp_speed is None
                                   else robot.tcp_speed * 1000.0)
-        if ins.kind == "if_then":
-            depth_if.append(ins)
-        elif ins.kind == "endif_stmt":
-            if not depth_if:
-                out.append(Diagnostic(ins.line, ins.col, "error", "block-structure", "ENDIF without IF ... THEN"))
-            else:
-                depth_if.pop()
-        elif ins.kind == "for_stmt":
-            depth_for.append(ins)
-        elif ins.kind == "endfor_stmt":
-            if not depth_for:
-                out.append(Diagnostic(ins.line, ins.col, "error", "block-structure", "ENDFOR without FOR"))
-            else:
-                depth_for.pop()
-    for ins in depth_if:
-        out.append(Diagnostic(ins.line, ins.col, "error", "block-structure", "IF ... THEN without ENDIF"))
-    for ins in depth_for:
-        out.append(Diagnostic(ins.line, ins.col, "error", "block-structure", "FOR without ENDFOR"))
+        if ins.kind in BLOCKS:
+            open_blocks[ins.kind].append(ins)
+        for opener, (closer, name, end) in BLOCKS.items():
+            if ins.kind == closer:
+                if open_blocks[opener]:
+                    open_blocks[opener].pop()
+                else:
+                    out.append(Diagnostic(ins.line, ins.col, "error", "block-structure", f"{end} without {name}"))
+    for opener, (_, name, end) in BLOCKS.items():
+        out += [Diagnostic(ins.line, ins.col, "error", "block-structure", f"{name} without {end}")
+                for ins in open_blocks[opener]]
     out += _line_count(program)
     if robot is not None:
         out += _reach(program, robot, frames or Frames({0: np.eye(4)}, {0: None}))
