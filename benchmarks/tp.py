@@ -67,8 +67,8 @@ def main() -> int:
     args = parser.parse_args()
     files = sorted(args.corpus.glob("*/*.LS"))
     if not files:
-        print(f"no .LS files under {args.corpus} (set ARMTWIN_SHARED or --corpus)", file=sys.stderr)
-        return 2
+        print(f"skipped: no .LS files under {args.corpus} (set ARMTWIN_SHARED or --corpus)", file=sys.stderr)
+        return 0
     texts = [f.read_bytes().decode("latin-1") for f in files]
     size = sum(len(t.encode("latin-1")) for t in texts)
     cell = load_cell()
