@@ -264,3 +264,24 @@ def test_cli_check_json_and_exit_codes(tmp_path):
     good = subprocess.run([sys.executable, "-m", "armtwin", "tp", "check", str(builtin_program_path())],
                           capture_output=True, text=True, timeout=120)
     assert good.returncode == 0 and "0 error(s)" in good.stdout
+
+
+def test_checker_and_controller_never_crash_on_real_programs(ic):
+    """Programs written for other cells: every outcome is a result or an armtwin error, never a traceback."""
+    from armtwin.errors import ArmtwinError
+
+    root, files = _corpus()
+    frames = Frames({i: np.eye(4) for i in range(10)}, {i: ic.tool("gripper") for i in range(10)})
+    outcomes = {"ran": 0, "refused": 0}
+    for path in files:
+        if str(path.relative_to(root)) in REJECTED:
+            continue
+        program = parse_file(path)
+        check(program, ic, frames)
+        try:
+            VirtualController(program, ic, frames, wait_timeout=2.0, J_start=np.radians([0, 0, 0, 0, -90, 0])).run(
+                cycles=1, max_time=300.0)
+            outcomes["ran"] += 1
+        except ArmtwinError:
+            outcomes["refused"] += 1
+    assert outcomes["ran"] >= 10 and outcomes["ran"] + outcomes["refused"] == len(files) - len(REJECTED)

@@ -201,10 +201,9 @@ def _reach(program: Program, robot: RobotModel, frames: Frames) -> list[Diagnost
 
 def _judge(robot: RobotModel, frames: Frames, n: int, g: PositionGroup):
     if not g.cartesian:
-        J = deg_to_rad([g.value(f"J{i}") for i in range(1, 7)]) if all(
-            v.name in {f"J{i}" for i in range(1, 7)} or v.name.startswith("E") for v in g.values) else None
-        if J is None or len(J) != 6:
+        if not {f"J{i}" for i in range(1, 7)} <= {v.name for v in g.values}:
             return None
+        J = deg_to_rad([g.value(f"J{i}") for i in range(1, 7)])
         broken = robot.limits.violations(J)
         return ("joint-limit", f"P[{n}] breaks a joint limit: {'; '.join(broken)}") if broken else None
     if any(v.name.startswith("R") and len(v.name) == 2 for v in g.values):

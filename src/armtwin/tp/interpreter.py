@@ -479,7 +479,12 @@ class VirtualController:
         if record is None or not record.groups or not record.groups[0].initialised:
             raise ProgramFault(f"P[{index}] is missing from /POS or not taught")
         g = record.groups[0]
+        names = {v.name for v in g.values}
+        if "RX" in names:
+            raise ProgramFault(f"P[{index}] is a remote-TCP (RTCP) position, which the virtual controller does not run")
         if not g.cartesian:
+            if not {f"J{i}" for i in range(1, 7)} <= names:
+                raise ProgramFault(f"P[{index}] has no J1..J6 values for this six-axis arm")
             return deg_to_rad([g.value(f"J{i}") for i in range(1, 7)]), None
         if g.uf not in self.frames.uframes:
             raise ProgramFault(f"P[{index}] is in UF {g.uf}, which the cell does not define")
