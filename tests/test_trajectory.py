@@ -197,6 +197,14 @@ def test_hot_transfer_beats_both_baselines_within_the_charge_limit():
     assert gentle["duration_s"] > s["duration_s"] and gentle["feasible"]
 
 
+def test_jerk_smoothing_trades_time_for_a_gentler_charge():
+    sharp = plan_hot_transfer(load_cell()).summary
+    smooth = plan_hot_transfer(load_cell(), payload_jerk=50.0).summary
+    assert smooth["feasible"] and smooth["duration_s"] > sharp["duration_s"]
+    assert smooth["p99_payload_jerk"] < 0.5 * sharp["p99_payload_jerk"]
+    assert smooth["peak_payload_accel"] <= smooth["payload_accel_limit"] * 1.001
+
+
 def test_a_planned_transfer_feeds_the_simulator(ic):
     from armtwin.control import ComputedTorque, second_order_gains
     from armtwin.simulation import joint_reference, metrics, simulate

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armtwin.cell.model import Cell
-from armtwin.dynamics import Payload, build_dynamics
+from armtwin.dynamics import Payload, build_dynamics, tcp_acceleration
 from armtwin.kinematics import fk, ik_batch
 from armtwin.model.loader import load_robot
 from armtwin.trajectory import Trajectory, concatenate, quintic, times
@@ -38,8 +38,9 @@ class TransferPlan:
 
 
 def plan_hot_transfer(cell: Cell, payload_accel_limit: float | None = None, charge_kg: float | None = None,
-                      rate_hz: float = 1000.0) -> TransferPlan:
-    """Plan the cell's transfer; the limit and the charge default to the cell file's (assumed) values."""
+                      rate_hz: float = 1000.0, payload_jerk: float | None = None) -> TransferPlan:
+    """Plan the cell's transfer; the limit and the charge default to the cell file's (assumed) values; with
+    `payload_jerk` (m/s³) the time law is smoothed with ruckig (trajectory/topp.py, smooth_jerk)."""
     robot = load_robot(cell.robot)
     tool = robot.tool(cell.tool)
     limit = cell.charge_accel_limit if payload_accel_limit is None else float(payload_accel_limit)
@@ -51,7 +52,8 @@ def plan_hot_transfer(cell: Cell, payload_accel_limit: float | None = None, char
     approach = cell.pose(spec.approach) if spec.approach else None
     vias = [cell.pose(name) for name in spec.vias]
     waypoints = transfer_waypoints(robot, tool, pick, place, cell.config, retreat, vias, approach)
-    optimal = time_optimal(dyn, waypoints, Limits(payload_accel=limit, tcp_speed=robot.tcp_speed), rate_hz=rate_hz)
+    optimal = time_optimal(dyn, waypoints, Limits(payload_accel=limit, tcp_speed=robot.tcp_speed, payload_jerk=payload_jerk),
+                           rate_hz=rate_hz)
 
     start = waypoints[0]
     moves = []
@@ -89,8 +91,17 @@ def plan_hot_transfer(cell: Cell, payload_accel_limit: float | None = None, char
         "baseline_tp_feasible": reports["tp"]["feasible"],
         "baseline_thesis_feasible": reports["thesis"]["feasible"],
         "approach_line_deviation_mm": deviation * 1000.0,
+        "payload_jerk_limit": payload_jerk,
+        **_jerk(dyn, optimal),
         "positions": spec.names,
         "report": reports["optimal"],
     }
     return TransferPlan(optimal, tp, thesis, summary)
+
+
+def _jerk(dyn, traj: Trajectory) -> dict:
+    """Peak and 99th-percentile jerk of the charge (m/s³), by differences of its exact acceleration."""
+    accel = tcp_acceleration(dyn, dyn.create_data(), traj.J, traj.J_dot, traj.J_ddot)
+    jerk = np.linalg.norm(np.diff(accel, axis=0), axis=1) / traj.dt
+    return {"peak_payload_jerk": float(jerk.max()), "p99_payload_jerk": float(np.percentile(jerk, 99))}
 

@@ -379,6 +379,8 @@ def plan_transfer(
     payload_accel: Optional[float] = typer.Option(None, "--payload-accel",
                                                   help="limit on the charge's acceleration, m/s² (default: the cell's)"),
     charge: Optional[float] = typer.Option(None, "--charge", help="charge mass, kg (default: the cell's)"),
+    payload_jerk: Optional[float] = typer.Option(None, "--payload-jerk",
+                                                 help="smooth the charge's jerk towards this m/s³ with ruckig"),
     plot: Optional[Path] = typer.Option(None, "--plot", help="folder for the PNG of q, TCP speed and acceleration"),
     as_json: bool = JsonOpt,
 ):
@@ -390,8 +392,10 @@ def plan_transfer(
         raise InputError(f"--payload-accel must be a positive number of m/s², got {payload_accel}")
     if charge is not None and not (np.isfinite(charge) and charge >= 0):
         raise InputError(f"--charge must be >= 0 kg, got {charge}")
+    if payload_jerk is not None and not (np.isfinite(payload_jerk) and payload_jerk > 0):
+        raise InputError(f"--payload-jerk must be a positive number of m/s³, got {payload_jerk}")
     the_cell = load_cell(cell)
-    plan = plan_hot_transfer(the_cell, payload_accel, charge)
+    plan = plan_hot_transfer(the_cell, payload_accel, charge, payload_jerk=payload_jerk)
     summary = plan.summary
     if plot is not None:
         summary["figure"] = str(transfer_figure(the_cell, plan, plot))

@@ -116,6 +116,7 @@ class Limits:
     torque_scale: float = 1.0
     payload_accel: float | None = None
     tcp_speed: float | None = None
+    payload_jerk: float | None = None
     margin: float = 0.995
 
 
@@ -189,6 +190,8 @@ def time_optimal(dyn: DynamicsModel, waypoints: np.ndarray, limits: Limits = Lim
     if u is None or s_dot is None or not np.all(np.isfinite(s_dot)):
         raise InputError("no motion along this path meets the limits (TOPP-RA found the path infeasible)")
     law = TimeLaw.of(grid, s_dot, u)
+    if limits.payload_jerk is not None:
+        law = smooth_jerk(dyn, path, law, limits.payload_jerk, 1.0 / rate_hz)
     inside = law.t[:-1, None] + np.diff(law.t)[:, None] * np.array([0.0, 0.5, 1.0 - 1e-9])
     k = max(_slowdown_kinematic(path, law, times(law.duration, rate_hz), v, a),
             _slowdown_tcp(dyn, path, law, inside.ravel(), limits.tcp_speed),
@@ -198,6 +201,55 @@ def time_optimal(dyn: DynamicsModel, waypoints: np.ndarray, limits: Limits = Lim
     sd, sdd = sd / k, sdd / k ** 2
     Js = path(s, 1)
     return Trajectory(t, path(s), Js * sd[:, None], path(s, 2) * sd[:, None] ** 2 + Js * sdd[:, None])
+
+
+@dataclass(frozen=True)
+class SampledLaw:
+    """s(t), ṡ(t), s̈(t) sampled on a uniform grid; evaluated by linear interpolation."""
+
+    t: np.ndarray
+    s: np.ndarray
+    s_dot: np.ndarray
+    s_ddot: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1])
+
+    def __call__(self, t):
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+        return np.interp(t, self.t, self.s), np.interp(t, self.t, self.s_dot), np.interp(t, self.t, self.s_ddot)
+
+
+def smooth_jerk(dyn: DynamicsModel, path, law: TimeLaw, jerk: float, dt: float) -> SampledLaw:
+    """Re-time the path with ruckig (online, one step per dt) so that s⃛ is bounded: ṡ stays under TOPP-RA's
+    optimal ṡ(s), s̈ within the largest |s̈| TOPP-RA used, and s⃛ ≤ jerk / max|dp/ds|, which bounds the charge's
+    jerk to first order. The caller's check between grid points then restores every limit by uniform slowing."""
+    if not (np.isfinite(jerk) and jerk > 0):
+        raise InputError(f"the charge jerk limit must be positive (m/s³), got {jerk}")
+    from ruckig import InputParameter, OutputParameter, Result, Ruckig
+
+    J, Js = path(law.s), path(law.s, 1)
+    dp_ds = np.linalg.norm(tcp_acceleration(dyn, dyn.create_data(), J, np.zeros_like(J), Js), axis=1)
+    s_jerk = jerk / max(float(dp_ds.max()), 1e-9)
+    a_max = max(float(np.abs(law.u).max()), 1e-9)
+    otg, inp, out = Ruckig(1, dt), InputParameter(1), OutputParameter(1)
+    inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [0.0], [0.0]
+    inp.target_position, inp.target_velocity, inp.target_acceleration = [float(law.s[-1])], [0.0], [0.0]
+    inp.max_acceleration, inp.max_jerk = [a_max], [s_jerk]
+    samples = [(0.0, 0.0, 0.0)]
+    for _ in range(int(100 * law.duration / dt) + 1000):
+        cap = float(np.interp(inp.current_position[0], law.s, law.s_dot))
+        inp.max_velocity = [max(cap, 1e-3 * float(law.s_dot.max()))]
+        result = otg.update(inp, out)
+        samples.append((out.new_position[0], out.new_velocity[0], out.new_acceleration[0]))
+        if result == Result.Finished:
+            break
+        if result != Result.Working:
+            raise InputError(f"ruckig could not smooth the path ({result.name})")
+        out.pass_to_input(inp)
+    s, sd, sdd = (np.array(v) for v in zip(*samples))
+    return SampledLaw(np.arange(len(s)) * dt, s, sd, sdd)
 
 
 def _derivatives(path, law, t):
