@@ -225,10 +225,8 @@ class VirtualController:
             self._jump(frame, ins, tree)
         elif kind == "end_stmt":
             self._return()
-        elif kind in ("abort_stmt",):
-            self.finished = True
-        elif kind == "pause_stmt":
-            self.finished = True
+        elif kind in ("abort_stmt", "pause_stmt"):
+            self.finished = True  # PAUSE waits for the operator: the simulated run ends there too
         elif kind == "assignment":
             self._assign(tree)
         elif kind == "io_set":
@@ -310,9 +308,8 @@ class VirtualController:
             case = frame.program.instructions[k]
             if case.kind == "select_else" or (case.kind in ("select_stmt", "select_case") and
                                               self._value(self._child(case.tree, "select_value")) == value):
+                # a JMP moves pc; after a CALL the remaining case lines are passed over as no-ops
                 self._branch(frame, case, self._child(case.tree, "branch"))
-                if frame.pc <= k:  # a CALL returns here: continue after the SELECT block
-                    return
                 return
             k += 1
             if k >= len(frame.program.instructions) or frame.program.instructions[k].kind not in ("select_case",
