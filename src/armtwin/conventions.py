@@ -66,6 +66,29 @@ DH_SIGN = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
 DH_OFFSET = np.array([0.0, np.pi / 2, 0.0, 0.0, 0.0, 0.0])
 
 
+def torque_to_pendant(tau_q: np.ndarray) -> np.ndarray:
+    """Serial joint torques (..., 6) to pendant ones, τ_J = Dᵀ·τ_q (virtual work): the J2 motor carries the
+    serial J2 and J3 torques."""
+    tau = np.array(tau_q, dtype=float, copy=True)
+    tau[..., 1] += tau[..., 2]
+    return tau
+
+
+def torque_to_serial(tau_J: np.ndarray) -> np.ndarray:
+    """Pendant joint torques (..., 6) to serial ones, τ_q = D⁻ᵀ·τ_J."""
+    tau = np.array(tau_J, dtype=float, copy=True)
+    tau[..., 1] -= tau[..., 2]
+    return tau
+
+
+def matrix_to_pendant(A_q: np.ndarray) -> np.ndarray:
+    """A serial joint-space matrix (..., 6, 6) such as M or C in pendant joints, Dᵀ·A·D."""
+    A = np.array(A_q, dtype=float, copy=True)
+    A[..., :, 1] += A[..., :, 2]
+    A[..., 1, :] += A[..., 2, :]
+    return A
+
+
 def pendant_to_dh(J: np.ndarray) -> np.ndarray:
     """Pendant joints to the thesis's DH θ: (J1, π/2 − J2, J2 + J3, −J4, J5, −J6)."""
     q = pendant_to_serial(J)

@@ -15,7 +15,14 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from armtwin.conventions import serial_rate_map
+from armtwin.conventions import (
+    matrix_to_pendant,
+    pendant_to_serial,
+    serial_rate_map,
+    serial_to_pendant,
+    torque_to_pendant,
+    torque_to_serial,
+)
 from armtwin.dynamics.model import DynamicsModel
 from armtwin.errors import InputError
 from armtwin.model.robot import Drives
@@ -37,26 +44,6 @@ def _checked(*arrays):
     return out, single
 
 
-def _serial(J: np.ndarray) -> np.ndarray:
-    """q = D·J for one vector: q3 = J3 + J2 (conventions.pendant_to_serial, without its generality)."""
-    q = J.copy()
-    q[2] += J[1]
-    return q
-
-
-def _pendant_torque(tau_q: np.ndarray) -> np.ndarray:
-    """τ_J = Dᵀ·τ_q in place: the J2 motor carries the serial J2 and J3 torques."""
-    tau_q[1] += tau_q[2]
-    return tau_q
-
-
-def _pendant_matrix(A_q: np.ndarray) -> np.ndarray:
-    """Dᵀ·A·D in place for one matrix or a stack (for M and C)."""
-    A_q[..., :, 1] += A_q[..., :, 2]
-    A_q[..., 1, :] += A_q[..., 2, :]
-    return A_q
-
-
 def _fast(*arrays) -> bool:
     """True for single float vectors of shape (6,) with finite values: they skip the batch machinery."""
     for a in arrays:
@@ -68,7 +55,8 @@ def _fast(*arrays) -> bool:
 def rnea(dyn: DynamicsModel, data: pin.Data, J, J_dot, J_ddot) -> np.ndarray:
     """Rigid-body inverse dynamics M·J̈ + C·J̇ + G, armature included (recursive Newton–Euler)."""
     if _fast(J, J_dot, J_ddot):
-        return _pendant_torque(pin.rnea(dyn.pin, data, _serial(J), _serial(J_dot), _serial(J_ddot)))
+        return torque_to_pendant(pin.rnea(dyn.pin, data, pendant_to_serial(J), pendant_to_serial(J_dot),
+                                                   pendant_to_serial(J_ddot)))
     (Jb, Vb, Ab), single = _checked(J, J_dot, J_ddot)
     out = np.array([pin.rnea(dyn.pin, data, *row) for row in zip(Jb @ D.T, Vb @ D.T, Ab @ D.T)]) @ D
     return out[0] if single else out
@@ -77,18 +65,18 @@ def rnea(dyn: DynamicsModel, data: pin.Data, J, J_dot, J_ddot) -> np.ndarray:
 def crba(dyn: DynamicsModel, data: pin.Data, J) -> np.ndarray:
     """Joint-space inertia matrix M(J), symmetric positive definite (composite rigid body algorithm)."""
     if _fast(J):
-        return _pendant_matrix(pin.crba(dyn.pin, data, _serial(J)))
+        return matrix_to_pendant(pin.crba(dyn.pin, data, pendant_to_serial(J)))
     (Jb,), single = _checked(J)
-    out = _pendant_matrix(np.array([pin.crba(dyn.pin, data, q) for q in Jb @ D.T]))
+    out = matrix_to_pendant(np.array([pin.crba(dyn.pin, data, q) for q in Jb @ D.T]))
     return out[0] if single else out
 
 
 def coriolis_matrix(dyn: DynamicsModel, data: pin.Data, J, J_dot) -> np.ndarray:
     """Coriolis matrix C(J, J̇) with Ṁ − 2C skew-symmetric (Christoffel symbols, thesis eq. 4.49)."""
     if _fast(J, J_dot):
-        return _pendant_matrix(pin.computeCoriolisMatrix(dyn.pin, data, _serial(J), _serial(J_dot)))
+        return matrix_to_pendant(pin.computeCoriolisMatrix(dyn.pin, data, pendant_to_serial(J), pendant_to_serial(J_dot)))
     (Jb, Vb), single = _checked(J, J_dot)
-    out = _pendant_matrix(np.array([pin.computeCoriolisMatrix(dyn.pin, data, q, v)
+    out = matrix_to_pendant(np.array([pin.computeCoriolisMatrix(dyn.pin, data, q, v)
                                     for q, v in zip(Jb @ D.T, Vb @ D.T)]))
     return out[0] if single else out
 
@@ -96,7 +84,7 @@ def coriolis_matrix(dyn: DynamicsModel, data: pin.Data, J, J_dot) -> np.ndarray:
 def gravity(dyn: DynamicsModel, data: pin.Data, J) -> np.ndarray:
     """Gravity torques G(J) = ∂V/∂J: the torques that hold the arm still."""
     if _fast(J):
-        return _pendant_torque(pin.computeGeneralizedGravity(dyn.pin, data, _serial(J)))
+        return torque_to_pendant(pin.computeGeneralizedGravity(dyn.pin, data, pendant_to_serial(J)))
     (Jb,), single = _checked(J)
     out = np.array([pin.computeGeneralizedGravity(dyn.pin, data, q) for q in Jb @ D.T]) @ D
     return out[0] if single else out
@@ -146,11 +134,8 @@ def inverse_dynamics(dyn: DynamicsModel, data: pin.Data, J, J_dot, J_ddot, wrenc
 def aba(dyn: DynamicsModel, data: pin.Data, J, J_dot, tau) -> np.ndarray:
     """Rigid-body forward dynamics J̈ = M⁻¹·(τ − C·J̇ − G) (articulated body algorithm); τ_q = D⁻ᵀ·τ_J."""
     if _fast(J, J_dot, tau):
-        tau_q = tau.copy()
-        tau_q[1] -= tau[2]
-        acc = pin.aba(dyn.pin, data, _serial(J), _serial(J_dot), tau_q)
-        acc[2] -= acc[1]
-        return acc
+        acc = pin.aba(dyn.pin, data, pendant_to_serial(J), pendant_to_serial(J_dot), torque_to_serial(tau))
+        return serial_to_pendant(acc)
     (Jb, Vb, Tb), single = _checked(J, J_dot, tau)
     out = np.array([pin.aba(dyn.pin, data, q, v, t) for q, v, t in zip(Jb @ D.T, Vb @ D.T, Tb @ D_INV)]) @ D_INV.T
     return out[0] if single else out

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from armtwin.conventions import serial_rate_map
+from armtwin.conventions import pendant_to_serial, serial_rate_map
 from armtwin.errors import InputError
 from armtwin.kinematics.config import wrist_radial
 from armtwin.kinematics._xp import VECTOR
@@ -59,7 +59,7 @@ def singularity_distances(model: RobotModel, J) -> dict[str, np.ndarray]:
     g = model.geometry
     out = {
         "wrist": np.abs(np.sin(Jb[:, 4])),
-        "elbow": np.abs(np.cos(Jb[:, 2] + Jb[:, 1] + g.elbow_angle)),
+        "elbow": np.abs(np.cos(pendant_to_serial(Jb)[:, 2] + g.elbow_angle)),
         "shoulder_m": np.abs(wrist_radial(VECTOR, g, Jb[:, 1], Jb[:, 2])),
     }
     return {k: v[0] for k, v in out.items()} if single else out

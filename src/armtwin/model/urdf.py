@@ -2,7 +2,7 @@
 
 Frames and names follow FANUC's published URDF: base_link on the floor, joints J1..J6 (serial convention,
 q3 = J3 + J2), links J1_link..J6_link, then flange, faceplate ("fanuc_flange" there), the WORLD frame
-"wbase", and the TCP of a tool when one is given. The serial J3 limit is the range of J2 + J3 that the
+"wbase", and the TCP of a tool when one is given. The serial J3 limit is the range of q3 that the
 pendant box and the coupled limits allow; a URDF cannot express the J2/J3 interference itself.
 """
 
@@ -12,19 +12,22 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from armtwin.conventions import rotation_to_wpr
+from armtwin.conventions import rotation_to_wpr, serial_rate_map
 from armtwin.model.chain import R_FLANGE_FACEPLATE, flange_offset, serial_chain
 from armtwin.model.robot import RobotModel, Tool
 
 
 def serial_limits(model: RobotModel) -> tuple[np.ndarray, np.ndarray]:
-    """Box limits (rad) of the serial joints implied by the pendant limits and J2 + J3 couplings."""
+    """Box limits (rad) of the serial joints q = D·J implied by the pendant box (interval arithmetic through
+    D), narrowed by every coupled limit that bounds one serial joint (its coefficients are a row of D)."""
     lim = model.limits
-    lower, upper = lim.lower.copy(), lim.upper.copy()
-    lower[2], upper[2] = lim.lower[1] + lim.lower[2], lim.upper[1] + lim.upper[2]
+    D = serial_rate_map()
+    lower = np.minimum(D * lim.lower, D * lim.upper).sum(axis=1)
+    upper = np.maximum(D * lim.lower, D * lim.upper).sum(axis=1)
     for c in lim.coupled:
-        if np.array_equal(c.coefficients, [0, 1, 1, 0, 0, 0]):
-            lower[2], upper[2] = max(lower[2], c.lower), min(upper[2], c.upper)
+        for i, row in enumerate(D):
+            if np.array_equal(c.coefficients, row):
+                lower[i], upper[i] = max(lower[i], c.lower), min(upper[i], c.upper)
     return lower, upper
 
 

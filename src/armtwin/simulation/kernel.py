@@ -8,8 +8,8 @@ Paul 1980; Featherstone 2008 §5.3) and the joint-space inertia M = Σ Jᵢᵀ·
 Cholesky solve for the forward dynamics. Nothing in the loop allocates more than a few 6-vectors.
 tests/test_simulation.py checks every piece against pinocchio.
 
-All quantities here are serial-joint (q) quantities; the pendant coupling (q3 = J2 + J3) enters only as the
-fixed maps D⁻¹ (rates of the motors) and Dᵀ (motor torques), written out in `_friction_serial` and
+All quantities here are serial-joint (q) quantities; the pendant joints enter only through the matrix
+D = ∂q/∂J of `conventions.serial_rate_map` (motor rates D⁻¹·q̇, motor torques Dᵀ·τ), in `_friction_serial` and
 `_saturate_pendant`.
 """
 
@@ -21,6 +21,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 
+from armtwin.conventions import serial_rate_map
 from armtwin.dynamics.model import DynamicsModel
 
 CONTROL_COMPUTED_TORQUE, CONTROL_WORKSPACE, CONTROL_PD_GRAVITY, CONTROL_ZERO = 0, 1, 2, 3
@@ -46,6 +47,8 @@ class KernelModel(NamedTuple):
     coulomb: np.ndarray
     viscous: np.ndarray
     smoothing: float
+    D: np.ndarray  # ∂q/∂J (conventions.serial_rate_map): motor rates are D⁻¹·q̇, motor torques Dᵀ·τ
+    D_inv: np.ndarray
 
     @classmethod
     def of(cls, dyn: DynamicsModel) -> "KernelModel":
@@ -66,6 +69,7 @@ class KernelModel(NamedTuple):
             R_tcp=np.array(tcp.rotation), p_tcp=np.array(tcp.translation),
             coulomb=np.array(dyn.drives.coulomb, dtype=float), viscous=np.array(dyn.drives.viscous, dtype=float),
             smoothing=float(dyn.drives.smoothing_velocity),
+            D=serial_rate_map(), D_inv=np.linalg.inv(serial_rate_map()),
         )
 
 
@@ -260,12 +264,15 @@ def _log3(R):
 @njit
 def _friction_serial(km, v, out):
     """out += D⁻ᵀ·F(D⁻¹·v): pendant-joint friction F = F_c·tanh(J̇/v_s) + F_v·J̇ as serial torques."""
+    F = np.empty(6)
+    for j in range(6):
+        rate = 0.0
+        for i in range(6):
+            rate += km.D_inv[j, i] * v[i]
+        F[j] = km.coulomb[j] * np.tanh(rate / km.smoothing) + km.viscous[j] * rate
     for i in range(6):
-        rate = v[i] - v[1] if i == 2 else v[i]
-        F = km.coulomb[i] * np.tanh(rate / km.smoothing) + km.viscous[i] * rate
-        out[i] += F
-        if i == 2:
-            out[1] -= F
+        for j in range(6):
+            out[i] += km.D_inv[j, i] * F[j]
 
 
 @njit
@@ -323,13 +330,18 @@ def _solve_spd(M, rhs, L, out):
 
 
 @njit
-def _saturate_pendant(tau_q, lower, upper, tau_J):
+def _saturate_pendant(km, tau_q, lower, upper, tau_J):
     """τ_J = clip(Dᵀ·τ_q) into tau_J, and τ_q ← D⁻ᵀ·τ_J in place."""
+    for j in range(6):
+        acc = 0.0
+        for i in range(6):
+            acc += km.D[i, j] * tau_q[i]
+        tau_J[j] = min(max(acc, lower[j]), upper[j])
     for i in range(6):
-        tau_J[i] = tau_q[i] + tau_q[2] if i == 1 else tau_q[i]
-        tau_J[i] = min(max(tau_J[i], lower[i]), upper[i])
-    for i in range(6):
-        tau_q[i] = tau_J[i] - tau_J[2] if i == 1 else tau_J[i]
+        acc = 0.0
+        for j in range(6):
+            acc += km.D_inv[j, i] * tau_J[j]
+        tau_q[i] = acc
 
 
 @njit
@@ -441,7 +453,7 @@ def run(kind, ckm, pkm, K, feedforward, p_d, R_d, q_d, Ki, compensate, X, tau_lo
             for i in range(6):
                 measured[i] = np.round(measured[i] / resolution) * resolution
         control_torque(kind, ckm, bc, k, measured, K, feedforward, p_d, R_d, q_d, Ki, integral, dt, compensate, tau_q)
-        _saturate_pendant(tau_q, lower, upper, tau_log[k])
+        _saturate_pendant(pkm, tau_q, lower, upper, tau_log[k])
         _advance(pkm, bp, M, x, tau_q, h, substeps, rk4, X[k + 1])
         if not np.all(np.isfinite(X[k + 1])):
             return k + 1
