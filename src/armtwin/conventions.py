@@ -40,17 +40,28 @@ def rad_to_deg(value):
     return np.rad2deg(np.asarray(value, dtype=float))
 
 
+def _copy(x) -> np.ndarray:
+    """A float copy (the fast path for the common case, a float ndarray)."""
+    return x.astype(float) if isinstance(x, np.ndarray) else np.array(x, dtype=float)
+
+
 def pendant_to_serial(J: np.ndarray) -> np.ndarray:
     """FANUC pendant joints J (..., 6) to serial URDF joints q: q3 = J3 + J2."""
-    q = np.array(J, dtype=float, copy=True)
-    q[..., 2] += q[..., 1]
+    q = _copy(J)
+    if q.ndim == 1:
+        q[2] += q[1]
+    else:
+        q[..., 2] += q[..., 1]
     return q
 
 
 def serial_to_pendant(q: np.ndarray) -> np.ndarray:
     """Serial URDF joints q (..., 6) to FANUC pendant joints J: J3 = q3 - q2."""
-    J = np.array(q, dtype=float, copy=True)
-    J[..., 2] -= J[..., 1]
+    J = _copy(q)
+    if J.ndim == 1:
+        J[2] -= J[1]
+    else:
+        J[..., 2] -= J[..., 1]
     return J
 
 
@@ -69,23 +80,33 @@ DH_OFFSET = np.array([0.0, np.pi / 2, 0.0, 0.0, 0.0, 0.0])
 def torque_to_pendant(tau_q: np.ndarray) -> np.ndarray:
     """Serial joint torques (..., 6) to pendant ones, τ_J = Dᵀ·τ_q (virtual work): the J2 motor carries the
     serial J2 and J3 torques."""
-    tau = np.array(tau_q, dtype=float, copy=True)
-    tau[..., 1] += tau[..., 2]
+    tau = _copy(tau_q)
+    if tau.ndim == 1:
+        tau[1] += tau[2]
+    else:
+        tau[..., 1] += tau[..., 2]
     return tau
 
 
 def torque_to_serial(tau_J: np.ndarray) -> np.ndarray:
     """Pendant joint torques (..., 6) to serial ones, τ_q = D⁻ᵀ·τ_J."""
-    tau = np.array(tau_J, dtype=float, copy=True)
-    tau[..., 1] -= tau[..., 2]
+    tau = _copy(tau_J)
+    if tau.ndim == 1:
+        tau[1] -= tau[2]
+    else:
+        tau[..., 1] -= tau[..., 2]
     return tau
 
 
 def matrix_to_pendant(A_q: np.ndarray) -> np.ndarray:
     """A serial joint-space matrix (..., 6, 6) such as M or C in pendant joints, Dᵀ·A·D."""
-    A = np.array(A_q, dtype=float, copy=True)
-    A[..., :, 1] += A[..., :, 2]
-    A[..., 1, :] += A[..., 2, :]
+    A = _copy(A_q)
+    if A.ndim == 2:
+        A[:, 1] += A[:, 2]
+        A[1] += A[2]
+    else:
+        A[..., :, 1] += A[..., :, 2]
+        A[..., 1, :] += A[..., 2, :]
     return A
 
 
