@@ -54,41 +54,6 @@ def inverse(T: np.ndarray) -> np.ndarray:
     return transform(Rt, -np.einsum("...ij,...j->...i", Rt, T[..., :3, 3]))
 
 
-def rotation_angle(R: np.ndarray) -> np.ndarray:
-    """Angle (rad) of the rotation R, robust near 0 and π (from the skew and symmetric parts)."""
-    trace = np.trace(R, axis1=-2, axis2=-1)
-    skew = np.stack(
-        [R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], axis=-1
-    )
-    return np.arctan2(0.5 * np.linalg.norm(skew, axis=-1), 0.5 * (trace - 1.0))
-
-
-def pose_error(T_a: np.ndarray, T_b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Position error (m) and rotation angle error (rad) between two transforms."""
-    dp = np.linalg.norm(T_a[..., :3, 3] - T_b[..., :3, 3], axis=-1)
-    dR = np.einsum("...ji,...jk->...ik", T_a[..., :3, :3], T_b[..., :3, :3])
-    return dp, rotation_angle(dR)
-
-
-def adjoint(T: np.ndarray) -> np.ndarray:
-    """Adjoint [Ad_T] (6x6) mapping twists (v, ω) between frames (Modern Robotics eq. 3.83, v first)."""
-    R = T[..., :3, :3]
-    p = T[..., :3, 3]
-    Ad = np.zeros(T.shape[:-2] + (6, 6))
-    Ad[..., :3, :3] = R
-    Ad[..., 3:, 3:] = R
-    Ad[..., :3, 3:] = skew(p) @ R
-    return Ad
-
-
-def skew(v: np.ndarray) -> np.ndarray:
-    """[v]: the 3x3 skew-symmetric matrix with [v] w = v x w."""
-    v = np.asarray(v, dtype=float)
-    z = np.zeros(v.shape[:-1])
-    x, y, w = v[..., 0], v[..., 1], v[..., 2]
-    return np.stack([z, -w, y, w, z, -x, -y, x, z], axis=-1).reshape(v.shape[:-1] + (3, 3))
-
-
 def cos_sin(angle):
     """(cos θ, sin θ) from one tangent of the half angle t = tan(θ/2): with k = 2/(1+t²),
     cos θ = k − 1 and sin θ = k t (the Weierstrass substitution).

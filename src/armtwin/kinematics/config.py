@@ -55,11 +55,6 @@ class Config(NamedTuple):
         turns = None if m.group(4) is None else tuple(int(m.group(i)) for i in (4, 5, 6))
         return cls(flip == "F", elbow == "U", base == "T", turns)
 
-    def matches(self, other: "Config") -> bool:
-        """True when the flags agree and, if this config names turns, the turns too."""
-        same_flags = (self.flip, self.up, self.front) == (other.flip, other.up, other.front)
-        return same_flags and (self.turns is None or self.turns == other.turns)
-
 
 def turn_number(xp, angle):
     """0 for (−π, π], +1 for (π, 3π], −1 for (−3π, −π]."""
