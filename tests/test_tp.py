@@ -285,3 +285,12 @@ def test_checker_and_controller_never_crash_on_real_programs(ic):
         except ArmtwinError:
             outcomes["refused"] += 1
     assert outcomes["ran"] >= 10 and outcomes["ran"] + outcomes["refused"] == len(files) - len(REJECTED)
+
+
+def test_a_loop_that_never_lets_time_pass_is_reported(tmp_path):
+    from armtwin.tp.interpreter import ProgramFault
+
+    vc = _controller(tmp_path, "   1:  LBL[1] ;\n   2:  $SPIN=$SPIN+1 ;\n   3:  JMP LBL[1] ;")
+    with pytest.raises(ProgramFault, match="without simulated time passing"):
+        vc.run(cycles=None)
+    assert vc.sysvars["$SPIN"] > 30_000

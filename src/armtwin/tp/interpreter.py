@@ -31,6 +31,8 @@ from armtwin.tp.check import Frames
 from armtwin.tp.parse import parse_file
 from armtwin.trajectory import LinearSpeed, Move, Trajectory, plan_program
 
+#: Lines in a row without any simulated time passing after which a run is a busy loop.
+BUSY_LOOP_LINES = 100_000
 _SIGNAL = re.compile(r"^\s*([A-Z]+)\[(\d+)\]\s*=\s*(ON|OFF|-?\d+(?:\.\d+)?)\s*$")
 
 
@@ -127,6 +129,7 @@ class VirtualController:
         self.time = 0.0
         self.R: dict[int, float] = {}
         self.PR: dict[int, np.ndarray] = {}
+        self.sysvars: dict[str, float] = {}  # $ variables the program sets; unset ones read as 0
         self.io: dict[tuple[str, int], float] = dict(io.initial)
         self.events: list[tuple[float, int, tuple[str, int, float]]] = []
         self._event_count = 0
@@ -143,6 +146,7 @@ class VirtualController:
         """Execute until END, a breakpoint, `max_time`, or — with `cycles` — until the main program has come
         back to its first line that many times (a TP main program loops with JMP LBL[1])."""
         returns, started, first = 0, False, self._first_statement()
+        idle, idle_since = 0, self.time
         while not self.finished and self.time <= max_time:
             frame = self.stack[-1]
             if frame.pc >= len(frame.program.instructions):
@@ -152,6 +156,11 @@ class VirtualController:
             if ins.line in self.breakpoints and self.trace and self.trace[-1].line != ins.line:
                 break
             self.step()
+            idle = idle + 1 if self.time == idle_since else 0
+            idle_since = self.time
+            if idle > BUSY_LOOP_LINES:
+                raise ProgramFault(f"{frame.program.source}:{ins.line}: {BUSY_LOOP_LINES} lines ran without simulated "
+                                   "time passing: a loop with no WAIT and no motion never ends")
             if len(self.stack) == 1 and self.stack[0].pc > first + 1:
                 started = True
             if cycles is not None and started and len(self.stack) == 1 and self.stack[0].pc <= first:
@@ -391,6 +400,9 @@ class VirtualController:
             if kind == "R":
                 self.R[index] = self._value(value_node)
             return
+        if target.data == "sysvar":
+            self.sysvars[self._sysvar_name(target)] = self._value(value_node)
+            return
         if target.data == "pr_ref":
             index = int(self._value(self._child(target, "index")))
             if value_node.data == "lpos":
@@ -489,8 +501,11 @@ class VirtualController:
         return T, g.config
 
     def _solve(self, T: np.ndarray, config: str | None, near, ins: Instruction) -> np.ndarray:
-        J, ok = ik_batch(self.robot, T[None], near=near, tool=self.frames.utools.get(self.utool),
-                         config=Config.parse(config) if config else None)
+        try:
+            wanted = Config.parse(config) if config else None
+        except InputError as exc:
+            raise ProgramFault(f"line {ins.line}: {ins.text}: {exc}") from None
+        J, ok = ik_batch(self.robot, T[None], near=near, tool=self.frames.utools.get(self.utool), config=wanted)
         if not ok[0]:
             raise ProgramFault(f"line {ins.line}: {ins.text}: the target is out of reach"
                                + (f" with CONFIG '{config}'" if config else ""))
@@ -542,7 +557,19 @@ class VirtualController:
             return float(self._logic(node))
         if data == "io_expr":
             return self._value(node.children[0])
+        if data == "sysvar":
+            return self.sysvars.get(self._sysvar_name(node), 0.0)
         raise ProgramFault(f"the virtual controller cannot evaluate {data}")
+
+    def _sysvar_name(self, node: Tree) -> str:
+        """$NAME[i].$FIELD with constant indices evaluated, as one key."""
+        parts = []
+        for child in node.children:
+            if isinstance(child, Token):
+                parts.append(str(child))
+            elif child.data == "index":
+                parts.append(str(int(self._value(child))))
+        return "".join(parts)
 
     def _logic(self, node) -> bool:
         if isinstance(node, Tree):
