@@ -40,74 +40,66 @@ def rad_to_deg(value):
     return np.rad2deg(np.asarray(value, dtype=float))
 
 
-def _copy(x) -> np.ndarray:
-    """A float copy (the fast path for the common case, a float ndarray)."""
-    return x.astype(float) if isinstance(x, np.ndarray) else np.array(x, dtype=float)
+#: The coupling, once: the serial joint q3 is the pendant J3 plus the pendant J2 (indices from 0).
+_DRIVER, _COUPLED = 1, 2
+
+
+def _shift(x, to: int, source: int, sign: float) -> np.ndarray:
+    """A float copy of x (..., 6) with x[to] += sign·x[source]: every conversion below is one such shift."""
+    out = x.astype(float) if isinstance(x, np.ndarray) else np.array(x, dtype=float)
+    if out.ndim == 1:
+        out[to] += sign * out[source]
+    else:
+        out[..., to] += sign * out[..., source]
+    return out
 
 
 def pendant_to_serial(J: np.ndarray) -> np.ndarray:
     """FANUC pendant joints J (..., 6) to serial URDF joints q: q3 = J3 + J2."""
-    q = _copy(J)
-    if q.ndim == 1:
-        q[2] += q[1]
-    else:
-        q[..., 2] += q[..., 1]
-    return q
+    return _shift(J, _COUPLED, _DRIVER, 1.0)
 
 
 def serial_to_pendant(q: np.ndarray) -> np.ndarray:
     """Serial URDF joints q (..., 6) to FANUC pendant joints J: J3 = q3 - q2."""
-    J = _copy(q)
-    if J.ndim == 1:
-        J[2] -= J[1]
-    else:
-        J[..., 2] -= J[..., 1]
-    return J
+    return _shift(q, _COUPLED, _DRIVER, -1.0)
 
 
 def serial_rate_map() -> np.ndarray:
-    """∂q/∂J, the 6x6 matrix with q̇ = (∂q/∂J) J̇; its transpose maps serial torques to pendant ones."""
+    """∂q/∂J, the 6x6 matrix D with q̇ = D·J̇; its transpose maps serial torques to pendant ones."""
     D = np.eye(6)
-    D[2, 1] = 1.0
+    D[_COUPLED, _DRIVER] = 1.0
     return D
 
 
-#: θ_DH = DH_SIGN * J + DH_OFFSET + (0, 0, J2, 0, 0, 0): the thesis's DH angles from pendant joints.
-DH_SIGN = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
-DH_OFFSET = np.array([0.0, np.pi / 2, 0.0, 0.0, 0.0, 0.0])
+def serial_rate_map_inverse() -> np.ndarray:
+    """D⁻¹ = ∂J/∂q: J̇ = D⁻¹·q̇; its transpose maps pendant torques to serial ones."""
+    D_inv = np.eye(6)
+    D_inv[_COUPLED, _DRIVER] = -1.0
+    return D_inv
 
 
 def torque_to_pendant(tau_q: np.ndarray) -> np.ndarray:
     """Serial joint torques (..., 6) to pendant ones, τ_J = Dᵀ·τ_q (virtual work): the J2 motor carries the
     serial J2 and J3 torques."""
-    tau = _copy(tau_q)
-    if tau.ndim == 1:
-        tau[1] += tau[2]
-    else:
-        tau[..., 1] += tau[..., 2]
-    return tau
+    return _shift(tau_q, _DRIVER, _COUPLED, 1.0)
 
 
 def torque_to_serial(tau_J: np.ndarray) -> np.ndarray:
     """Pendant joint torques (..., 6) to serial ones, τ_q = D⁻ᵀ·τ_J."""
-    tau = _copy(tau_J)
-    if tau.ndim == 1:
-        tau[1] -= tau[2]
-    else:
-        tau[..., 1] -= tau[..., 2]
-    return tau
+    return _shift(tau_J, _DRIVER, _COUPLED, -1.0)
 
 
 def matrix_to_pendant(A_q: np.ndarray) -> np.ndarray:
     """A serial joint-space matrix (..., 6, 6) such as M or C in pendant joints, Dᵀ·A·D."""
-    A = _copy(A_q)
-    if A.ndim == 2:
-        A[:, 1] += A[:, 2]
-        A[1] += A[2]
-    else:
-        A[..., :, 1] += A[..., :, 2]
-        A[..., 1, :] += A[..., 2, :]
+    A = np.array(A_q, dtype=float)
+    A[..., :, _DRIVER] += A[..., :, _COUPLED]
+    A[..., _DRIVER, :] += A[..., _COUPLED, :]
     return A
+
+
+#: θ_DH = DH_SIGN * J + DH_OFFSET + (0, 0, J2, 0, 0, 0): the thesis's DH angles from pendant joints.
+DH_SIGN = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+DH_OFFSET = np.array([0.0, np.pi / 2, 0.0, 0.0, 0.0, 0.0])
 
 
 def pendant_to_dh(J: np.ndarray) -> np.ndarray:

@@ -59,7 +59,7 @@ def default_io_path() -> Path:
 @dataclass(frozen=True)
 class Run:
     """A finished run: the trace, the cycle time, the joint reference of the whole cycle, the motions (start
-    time, trajectory), and — in dynamic mode — the simulation log and its metrics."""
+    time, trajectory), and — in dynamic mode — the simulation log, its metrics and the plant model."""
 
     program: Program
     trace: list
@@ -68,9 +68,10 @@ class Run:
     log: object | None
     summary: dict
     motions: tuple = ()
+    plant: object | None = None
 
 
-def joint_timeline(robot, motions, duration: float, J0, rate_hz: float = 1000.0):
+def joint_timeline(motions, duration: float, J0, rate_hz: float = 1000.0):
     """The whole cycle as one joint path at `rate_hz`: each motion at its start time, holds in between."""
     from armtwin.trajectory import times
 
@@ -79,12 +80,8 @@ def joint_timeline(robot, motions, duration: float, J0, rate_hz: float = 1000.0)
     J_dot, J_ddot = np.zeros_like(J), np.zeros_like(J)
     for start, traj in motions:
         inside = (t >= start) & (t <= start + traj.duration)
-        after = t > start + traj.duration
-        for j in range(6):
-            J[inside, j] = np.interp(t[inside] - start, traj.t, traj.J[:, j])
-            J_dot[inside, j] = np.interp(t[inside] - start, traj.t, traj.J_dot[:, j])
-            J_ddot[inside, j] = np.interp(t[inside] - start, traj.t, traj.J_ddot[:, j])
-        J[after] = traj.J[-1]
+        J[inside], J_dot[inside], J_ddot[inside] = traj.at(t[inside] - start)
+        J[t > start + traj.duration] = traj.J[-1]
     return t, J, J_dot, J_ddot
 
 
@@ -110,25 +107,25 @@ def run_program(path: Path, cell_name: str | None = None, io_path: Path | None =
     J0 = vc.J.copy()
     trace = vc.run(cycles=cycles)
     tool = robot.tool(cell.tool)
-    t, J, J_dot, J_ddot = joint_timeline(robot, vc.motions, max(vc.time, 1e-3), J0)
+    t, J, J_dot, J_ddot = joint_timeline(vc.motions, max(vc.time, 1e-3), J0)
     reference = joint_reference(robot, tool, t, J, J_dot, J_ddot)
     summary = {"program": program.name, "cycle_time_s": vc.time, "mode": mode,
                "motion_time_s": float(sum(traj.duration for _, traj in vc.motions)),
                "lines": [{"line": e.line, "number": e.number, "text": e.text, "start_s": e.start, "end_s": e.end}
                          for e in trace]}
-    log = None
+    log = plant = None
     if mode == "dynamic":
         if controller not in CONTROLLERS:
             raise InputError(f"unknown controller {controller!r}; choose from {', '.join(CONTROLLERS)}")
-        plant = build_dynamics(robot, tool, Payload(cell.charge_kg, tool.T_flange_tcp[:3, 3]))
+        plant = build_dynamics(robot, tool, Payload.at_tcp(cell.charge_kg, tool))
         log = simulate(plant, CONTROLLERS[controller](plant, second_order_gains(12.0)), reference)
         summary.update({k: v for k, v in metrics(log).items() if k not in ("settle_time_s", "overshoot_mm")})
         summary["controller"] = controller
         error = np.linalg.norm(log.position_error, axis=1) * 1000.0
         points = []
         for e in trace:
-            if e.text[:2] in ("J ", "L ", "C ", "A "):
-                k = min(int(round(e.end * 1000.0)), len(error) - 1)
+            if e.kind.startswith("motion"):
+                k = min(int(round(e.end / reference.dt)), len(error) - 1)
                 points.append({"line": e.line, "point": e.text.split()[1], "error_mm": float(error[k])})
         summary["points"] = points
-    return Run(program, trace, vc.time, reference, log, summary, tuple(vc.motions))
+    return Run(program, trace, vc.time, reference, log, summary, tuple(vc.motions), plant)

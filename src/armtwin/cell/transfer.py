@@ -29,12 +29,13 @@ from armtwin.trajectory.transfer import line_deviation, transfer_waypoints
 
 @dataclass(frozen=True)
 class TransferPlan:
-    """The three motions and their reports."""
+    """The three motions, their reports, and the dynamics model (arm, tool, charge) they were judged with."""
 
     optimal: Trajectory
     tp: Trajectory
     thesis: Trajectory
     summary: dict
+    dyn: object
 
 
 def plan_hot_transfer(cell: Cell, payload_accel_limit: float | None = None, charge_kg: float | None = None,
@@ -45,7 +46,7 @@ def plan_hot_transfer(cell: Cell, payload_accel_limit: float | None = None, char
     tool = robot.tool(cell.tool)
     limit = cell.charge_accel_limit if payload_accel_limit is None else float(payload_accel_limit)
     mass = cell.charge_kg if charge_kg is None else float(charge_kg)
-    dyn = build_dynamics(robot, tool, Payload(mass, tool.T_flange_tcp[:3, 3] if tool is not None else np.zeros(3)))
+    dyn = build_dynamics(robot, tool, Payload.at_tcp(mass, tool))
     spec = cell.transfer
     pick, place = cell.pose(spec.pick), cell.pose(spec.place)
     retreat = cell.pose(spec.retreat) if spec.retreat else None
@@ -96,7 +97,7 @@ def plan_hot_transfer(cell: Cell, payload_accel_limit: float | None = None, char
         "positions": spec.names,
         "report": reports["optimal"],
     }
-    return TransferPlan(optimal, tp, thesis, summary)
+    return TransferPlan(optimal, tp, thesis, summary, dyn)
 
 
 def _jerk(dyn, traj: Trajectory) -> dict:

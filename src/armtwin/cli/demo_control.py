@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 from rich.console import Console
 from rich.table import Table
 
@@ -102,5 +101,5 @@ def run_control_demo(model: RobotModel, folder: Path, console: Console) -> list[
     console.print(transfer_table(cell.title, plan.summary))
     console.print(f"charge {plan.summary['charge_kg']:g} kg, acceleration limit {plan.summary['payload_accel_limit']:g} "
                   "m/s² (assumptions, in the cell file)")
-    figures.append(transfer_figure(cell, plan, folder))
+    figures.append(transfer_figure(plan, folder))
     return figures

@@ -306,8 +306,7 @@ def _planning_model(robot: Optional[str], tool: Optional[str], charge: float):
 
     model = load_robot(robot)
     tool_model = parse.tool(model, tool)
-    com = tool_model.T_flange_tcp[:3, 3] if tool_model is not None else np.zeros(3)
-    return model, tool_model, build_dynamics(model, tool_model, Payload(charge, com))
+    return model, tool_model, build_dynamics(model, tool_model, Payload.at_tcp(charge, tool_model))
 
 
 @plan_app.command("joint")
@@ -398,7 +397,7 @@ def plan_transfer(
     plan = plan_hot_transfer(the_cell, payload_accel, charge, payload_jerk=payload_jerk)
     summary = plan.summary
     if plot is not None:
-        summary["figure"] = str(transfer_figure(the_cell, plan, plot))
+        summary["figure"] = str(transfer_figure(plan, plot))
     if as_json:
         print(json.dumps(summary))
         return

@@ -11,36 +11,27 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
 from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
+from armtwin.cell import load_cell
+from armtwin.cell.programs import builtin_program_path, check_files, default_io_path, run_program
 from armtwin.report import control_figures as cf
 from armtwin.report.html import figure, page, table
-from armtwin.cell.programs import builtin_program_path, check_files, default_io_path, run_program
-
-THESIS_POINT_INTERVAL_S = 2.0
 
 
-def _timing_figure(run, path: Path) -> Path:
+def _timing_figure(run, interval: float, path: Path) -> Path:
     """Joints, TCP speed and charge acceleration of the cycle's motion: TP semantics (each line's own motion,
-    one after the other) beside the thesis's timing (each point reached 2 s after the previous, quintic)."""
-    from armtwin.cell import load_cell
-    from armtwin.dynamics import Payload, build_dynamics
-    from armtwin.model import load_robot
+    one after the other) beside the thesis's timing (each point reached `interval` s after the previous)."""
     from armtwin.report.trajectory_figures import motion_figure
     from armtwin.trajectory import Trajectory, concatenate, quintic, times
 
-    cell = load_cell()
-    robot = load_robot(cell.robot)
-    tool = robot.tool(cell.tool)
-    dyn = build_dynamics(robot, tool, Payload(cell.charge_kg, tool.T_flange_tcp[:3, 3]))
     tp = concatenate([traj for _, traj in run.motions])
     ends = [run.motions[0][1].J[0]] + [traj.J[-1] for _, traj in run.motions]
-    t = times(THESIS_POINT_INTERVAL_S)
-    thesis = concatenate([Trajectory(t, *quintic(a, b, THESIS_POINT_INTERVAL_S, t)) for a, b in zip(ends[:-1], ends[1:])])
-    return motion_figure(dyn, {"TP semantics": tp, "thesis: a point every 2 s": thesis}, path,
+    t = times(interval)
+    thesis = concatenate([Trajectory(t, *quintic(a, b, interval, t)) for a, b in zip(ends[:-1], ends[1:])])
+    return motion_figure(run.plant, {"TP semantics": tp, f"thesis: a point every {interval:g} s": thesis}, path,
                          "the press cycle's motion")
 
 
@@ -63,11 +54,11 @@ def run_main_job(folder: Path, console: Console) -> dict:
             (cf.xy_path_figure({"workspace": log}, folder / "cycle_xy.png", "one cycle: X/Y path (fig. 5.18)"),
              "X/Y path (fig. 5.18)"),
         ]
-        figures.append((_timing_figure(run, folder / "cycle_timing.png"),
-                        "the cycle's motion with TP semantics beside the thesis's points every 2 s"))
+        interval = load_cell().transfer.thesis_point_interval_s
+        figures.append((_timing_figure(run, interval, folder / "cycle_timing.png"),
+                        f"the cycle's motion with TP semantics beside the thesis's points every {interval:g} s"))
         progress.update(task, advance=1, description="writing the report")
-        motions = [line for line in s["lines"] if line["text"][:2] in ("J ", "L ", "C ", "A ")]
-        thesis_motion = THESIS_POINT_INTERVAL_S * len(motions)
+        thesis_motion = interval * len(s["points"])  # one point per motion line
         thesis_cycle = s["cycle_time_s"] - s["motion_time_s"] + thesis_motion
         metrics = {"program": s["program"], "cycle_time_s": s["cycle_time_s"], "motion_time_s": s["motion_time_s"],
                    "thesis_points_every_2s_cycle_time_s": thesis_cycle, "controller": s["controller"],

@@ -6,8 +6,6 @@ from pathlib import Path
 
 from rich.table import Table
 
-from armtwin.dynamics import Payload, build_dynamics
-from armtwin.model import load_robot
 
 
 def transfer_table(title: str, summary: dict) -> Table:
@@ -25,13 +23,10 @@ def transfer_table(title: str, summary: dict) -> Table:
     return table
 
 
-def transfer_figure(cell, plan, folder: Path) -> Path:
+def transfer_figure(plan, folder: Path) -> Path:
     """q, TCP speed and charge acceleration of the three transfers (report/trajectory_figures.py)."""
     from armtwin.report.trajectory_figures import motion_figure
 
-    robot = load_robot(cell.robot)
-    tool = robot.tool(cell.tool)
-    dyn = build_dynamics(robot, tool, Payload(plan.summary["charge_kg"], tool.T_flange_tcp[:3, 3]))
-    return motion_figure(dyn, {"armtwin": plan.optimal, "TP program": plan.tp, "thesis 2 s points": plan.thesis},
+    return motion_figure(plan.dyn, {"armtwin": plan.optimal, "TP program": plan.tp, "thesis 2 s points": plan.thesis},
                          folder / "hot_transfer.png", "hot transfer " + " → ".join(plan.summary["positions"]),
                          plan.summary["payload_accel_limit"])

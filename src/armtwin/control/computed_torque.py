@@ -10,11 +10,11 @@ from __future__ import annotations
 import numpy as np
 
 from armtwin.control.gains import Gains
-from armtwin.conventions import serial_rate_map
+from armtwin.conventions import serial_rate_map, serial_rate_map_inverse
 from armtwin.dynamics.model import DynamicsModel
 
 D = serial_rate_map()
-D_INV = np.linalg.inv(D)
+D_INV = serial_rate_map_inverse()
 
 
 class ComputedTorque:

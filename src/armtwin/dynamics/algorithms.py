@@ -19,6 +19,7 @@ from armtwin.conventions import (
     matrix_to_pendant,
     pendant_to_serial,
     serial_rate_map,
+    serial_rate_map_inverse,
     serial_to_pendant,
     torque_to_pendant,
     torque_to_serial,
@@ -28,7 +29,7 @@ from armtwin.errors import InputError
 from armtwin.model.robot import Drives
 
 D = serial_rate_map()
-D_INV = np.linalg.inv(D)
+D_INV = serial_rate_map_inverse()
 
 
 def _checked(*arrays):

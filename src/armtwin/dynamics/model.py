@@ -45,6 +45,11 @@ class Payload:
         object.__setattr__(self, "inertia", inertia)
 
     @classmethod
+    def at_tcp(cls, mass: float, tool: Tool | None) -> "Payload":
+        """A point mass held at the tool's TCP (the faceplate without a tool): how the charge is carried."""
+        return cls(mass, tool.T_flange_tcp[:3, 3] if tool is not None else np.zeros(3))
+
+    @classmethod
     def of_tool(cls, tool: Tool | None) -> "Payload":
         """The mass properties of a tool as a payload (none for the bare faceplate)."""
         return cls(0.0) if tool is None else cls(tool.mass, tool.com, tool.inertia)

@@ -37,7 +37,7 @@ def to_urdf(model: RobotModel, tool: Tool | None = None) -> str:
     lower, upper = serial_limits(model)
     inertials = {link.name: link for link in model.inertials}
     effort = model.drives.torque_limit
-    out = [f"<?xml version='1.0'?>", f"<robot name={quoteattr(model.name)}>"]
+    out = ["<?xml version='1.0'?>", f"<robot name={quoteattr(model.name)}>"]
     out.append(_link("base_link", inertials.get("base")))
     parent = "base_link"
     for i, joint in enumerate(serial_chain(g)):

@@ -8,7 +8,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
 from armtwin.conventions import m_to_mm, rad_to_deg  # noqa: E402
 from armtwin.model.robot import JOINT_NAMES  # noqa: E402

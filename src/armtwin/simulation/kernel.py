@@ -19,12 +19,14 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
-import pinocchio as pin
 
-from armtwin.conventions import serial_rate_map
+from armtwin.control import ComputedTorque, PDGravity, Workspace, ZeroTorque
+from armtwin.conventions import serial_rate_map, serial_rate_map_inverse
 from armtwin.dynamics.model import DynamicsModel
 
-CONTROL_COMPUTED_TORQUE, CONTROL_WORKSPACE, CONTROL_PD_GRAVITY, CONTROL_ZERO = 0, 1, 2, 3
+#: The control laws the loop evaluates, by the `kind` each controller class declares.
+CONTROL_COMPUTED_TORQUE, CONTROL_WORKSPACE = ComputedTorque.kind, Workspace.kind
+CONTROL_PD_GRAVITY, CONTROL_ZERO = PDGravity.kind, ZeroTorque.kind
 
 njit = numba.njit(cache=True, fastmath=False, nogil=True)
 
@@ -69,7 +71,7 @@ class KernelModel(NamedTuple):
             R_tcp=np.array(tcp.rotation), p_tcp=np.array(tcp.translation),
             coulomb=np.array(dyn.drives.coulomb, dtype=float), viscous=np.array(dyn.drives.viscous, dtype=float),
             smoothing=float(dyn.drives.smoothing_velocity),
-            D=serial_rate_map(), D_inv=np.linalg.inv(serial_rate_map()),
+            D=serial_rate_map(), D_inv=serial_rate_map_inverse(),
         )
 
 

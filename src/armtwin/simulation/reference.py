@@ -18,7 +18,7 @@ from armtwin.model.robot import RobotModel, Tool
 @dataclass(frozen=True)
 class Reference:
     """t (N,) s; pendant J, J̇, J̈ (N, 6); TCP pose T (N, 4, 4), twist V = (v, ω) and its derivative A (N, 6),
-    WORLD axes. `cartesian` says which of the two is the primary one (the other is derived)."""
+    WORLD axes."""
 
     t: np.ndarray
     J: np.ndarray
@@ -27,7 +27,6 @@ class Reference:
     T: np.ndarray
     V: np.ndarray
     A: np.ndarray
-    cartesian: bool
 
     @property
     def dt(self) -> float:
@@ -44,7 +43,7 @@ def joint_reference(robot: RobotModel, tool: Tool | None, t, J, J_dot, J_ddot) -
     t = np.asarray(t, dtype=float)
     jac = jacobian(robot, J, tool)
     V = np.einsum("nij,nj->ni", jac, J_dot)
-    return Reference(t, J, J_dot, J_ddot, fk(robot, J, tool), V, _derivative(V, t[1] - t[0]), cartesian=False)
+    return Reference(t, J, J_dot, J_ddot, fk(robot, J, tool), V, _derivative(V, t[1] - t[0]))
 
 
 def cartesian_reference(robot: RobotModel, tool: Tool | None, t, T, V, A, J_start) -> Reference:
@@ -63,7 +62,7 @@ def cartesian_reference(robot: RobotModel, tool: Tool | None, t, T, V, A, J_star
         raise InputError(f"the path passes a singularity at t = {t[k]:.3f} s "
                          f"(Jacobian condition number {cond[k]:.3g})")
     J_dot = np.linalg.solve(jac, V[..., None])[..., 0]
-    return Reference(t, J, J_dot, _derivative(J_dot, t[1] - t[0]), T, V, A, cartesian=True)
+    return Reference(t, J, J_dot, _derivative(J_dot, t[1] - t[0]), T, V, A)
 
 
 def _check_one_branch(J: np.ndarray, J_start: np.ndarray) -> None:

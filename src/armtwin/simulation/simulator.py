@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from armtwin.conventions import serial_rate_map
+from armtwin.conventions import serial_rate_map, serial_rate_map_inverse
 from armtwin.dynamics.model import DynamicsModel
 from armtwin.errors import InputError
 from armtwin.kinematics import fk
@@ -22,7 +22,7 @@ from armtwin.simulation.kernel import Buffers, KernelModel
 from armtwin.simulation.reference import Reference
 
 D = serial_rate_map()
-D_INV = np.linalg.inv(D)
+D_INV = serial_rate_map_inverse()
 INTEGRATORS = ("euler", "rk4")
 
 

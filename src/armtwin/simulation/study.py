@@ -82,7 +82,7 @@ class Experiment:
 def run_experiment(robot: RobotModel, exp: Experiment) -> tuple[Log, dict]:
     """Simulate one experiment; returns the log and its metrics (plus what was run)."""
     tool = robot.tool(exp.tool)
-    charge = Payload(exp.payload_kg, tool.T_flange_tcp[:3, 3] if tool is not None else np.zeros(3))
+    charge = Payload.at_tcp(exp.payload_kg, tool)
     plant = build_dynamics(robot, tool, charge)
     mis = exp.mismatch
     believed = charge if mis.payload_kg is None else Payload(mis.payload_kg, charge.com)
@@ -114,7 +114,7 @@ def gravity_map(robot: RobotModel, payload_kg: float = 0.0, steps: int = 61, too
     if not isinstance(steps, int) or steps < 2:
         raise InputError(f"a gravity map needs at least 2 steps per axis, got {steps}")
     tool_model = robot.tool(tool)
-    charge = Payload(payload_kg, tool_model.T_flange_tcp[:3, 3] if tool_model is not None else np.zeros(3))
+    charge = Payload.at_tcp(payload_kg, tool_model)
     dyn = build_dynamics(robot, tool_model, charge)
     j2 = np.linspace(robot.limits.lower[1], robot.limits.upper[1], steps)
     j3 = np.linspace(robot.limits.lower[2], robot.limits.upper[2], steps)

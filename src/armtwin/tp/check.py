@@ -15,13 +15,14 @@ import re
 from dataclasses import dataclass
 
 import numpy as np
-from lark import Token, Tree
+from lark import Tree
 
 from armtwin.conventions import deg_to_rad, xyzwpr_to_pose
 from armtwin.errors import InputError, NoSolutionInLimits, Unreachable
 from armtwin.kinematics import Config, ik
 from armtwin.model.robot import RobotModel, Tool
 from armtwin.tp.ast import Instruction, PositionGroup, Program
+from armtwin.tp.tree import constant_index, tokens
 
 #: The TCP speed limit when the robot file gives none (FANUC's 2000 mm/s for this arm class).
 MAX_LINEAR_MM_S = 2000.0
@@ -52,19 +53,6 @@ class Frames:
     utools: dict[int, Tool | None]
 
 
-def _tokens(tree) -> list[Token]:
-    return list(tree.scan_values(lambda v: isinstance(v, Token))) if isinstance(tree, Tree) else []
-
-
-def _constant_index(node: Tree) -> int | None:
-    """The literal index of a P[n]/LBL[n]-like node, or None when it is indirect (R[...])."""
-    for child in node.children:
-        if isinstance(child, Tree) and child.data == "index":
-            first = child.children[0]
-            return int(first) if isinstance(first, Token) and first.type == "INT" else None
-    return None
-
-
 def _label_uses(ins: Instruction):
     """(label, column offset) of every LBL[n] the instruction jumps to (JMP, TIMEOUT, Skip options)."""
     tree = ins.tree
@@ -73,9 +61,9 @@ def _label_uses(ins: Instruction):
     uses = []
     for node in tree.iter_subtrees():
         if node.data in ("jump", "timeout", "option_arg"):
-            toks = _tokens(node)
+            toks = tokens(node)
             if any(str(t) == "LBL" for t in toks):
-                index = _constant_index(node)
+                index = constant_index(node)
                 if index is not None:
                     uses.append(index)
     return uses
@@ -85,7 +73,7 @@ def _positions_used(ins: Instruction) -> list[int]:
     if ins.tree is None or not ins.kind.startswith("motion"):
         return []
     return [n for node in ins.tree.children if isinstance(node, Tree) and node.data == "p_ref"
-            for n in [_constant_index(node)] if n is not None]
+            for n in [constant_index(node)] if n is not None]
 
 
 def check(program: Program, robot: RobotModel | None = None, frames: Frames | None = None) -> list[Diagnostic]:
@@ -94,7 +82,7 @@ def check(program: Program, robot: RobotModel | None = None, frames: Frames | No
     labels: dict[int, int] = {}
     for ins in program.instructions:
         if ins.kind == "label":
-            n = _constant_index(ins.tree)
+            n = constant_index(ins.tree)
             if n in labels:
                 out.append(Diagnostic(ins.line, ins.col, "error", "duplicate-label",
                                       f"LBL[{n}] is defined again (first on line {labels[n]})"))
@@ -140,7 +128,7 @@ def _motion_checks(ins: Instruction, max_mm_s: float) -> list[Diagnostic]:
     speed = next((n for n in ins.tree.iter_subtrees() if n.data in ("speed_value", "speed_register")), None)
     if speed is not None and speed.data == "speed_value":
         value = float(str(speed.children[0]))
-        unit = str(_tokens(speed.children[1])[0])
+        unit = str(tokens(speed.children[1])[0])
         if kind == "J" and unit not in ("%", "sec", "msec"):
             out.append(Diagnostic(ins.line, ins.col, "error", "speed-unit",
                                   f"a J move takes its speed in %, sec or msec, not {unit}"))

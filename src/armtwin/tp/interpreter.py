@@ -25,10 +25,11 @@ from lark import Token, Tree
 from armtwin.conventions import deg_to_rad, xyzwpr_to_pose
 from armtwin.errors import ArmtwinError, InputError
 from armtwin.kinematics import Config, fk, ik_batch
-from armtwin.model.robot import RobotModel, Tool
+from armtwin.model.robot import RobotModel
 from armtwin.tp.ast import Instruction, Program
 from armtwin.tp.check import Frames
 from armtwin.tp.parse import parse_file
+from armtwin.tp.tree import child, token_of_type, tokens
 from armtwin.trajectory import LinearSpeed, Move, Trajectory, plan_program
 
 #: Lines in a row without any simulated time passing after which a run is a busy loop.
@@ -95,7 +96,7 @@ class IOScript:
 
 @dataclass(frozen=True)
 class TraceEntry:
-    """One executed line: program, file line, TP line number, text, start and end time (s)."""
+    """One executed line: program, file line, TP line number, text, start and end time (s), statement kind."""
 
     program: str
     line: int
@@ -103,6 +104,7 @@ class TraceEntry:
     text: str
     start: float
     end: float
+    kind: str = ""
 
 
 @dataclass
@@ -183,7 +185,7 @@ class VirtualController:
             self._motion(frame, ins)
         else:
             self._execute(frame, ins)
-        entry = TraceEntry(frame.program.name, ins.line, ins.number or 0, ins.text, start, self.time)
+        entry = TraceEntry(frame.program.name, ins.line, ins.number or 0, ins.text, start, self.time, ins.kind)
         if not ins.kind.startswith("motion"):
             self.trace.append(entry)
         return entry
@@ -241,12 +243,12 @@ class VirtualController:
         elif kind == "io_set":
             self._io_set(tree)
         elif kind == "wait_time":
-            self._advance(self.time + float(self._token(tree, "NUMBER")))
+            self._advance(self.time + float(token_of_type(tree, "NUMBER")))
         elif kind == "wait_condition":
             self._wait(frame, ins, tree)
         elif kind == "if_stmt":
             if self._logic(tree.children[1]):
-                self._branch(frame, ins, self._child(tree, "branch"))
+                self._branch(frame, ins, child(tree, "branch"))
         elif kind == "if_then":
             if not self._logic(tree.children[1]):
                 frame.pc = self._skip_block(frame.program, frame.pc, ("else_stmt", "endif_stmt"))
@@ -264,12 +266,12 @@ class VirtualController:
             self._call(ins, tree)
         elif kind == "frame_select":
             value = int(self._value(tree.children[-1]))
-            if str(self._tokens(tree)[0]) == "UFRAME_NUM":
+            if str(tokens(tree)[0]) == "UFRAME_NUM":
                 self.uframe = value
             else:
                 self.utool = value
         elif kind == "payload":
-            self.payload = int(self._value(self._child(tree, "index")))
+            self.payload = int(self._value(child(tree, "index")))
         elif kind == "override":
             self.override = float(self._value(tree.children[2]))
         elif kind in ("timer", "condition_stmt", "lock_stmt", "monitor", "ualm", "rsr", "prog_setting", "generic",
@@ -290,9 +292,9 @@ class VirtualController:
             self._io_set(action)
 
     def _jump(self, frame: Frame, ins: Instruction, tree: Tree):
-        label = int(self._value(self._child(tree, "index")))
+        label = int(self._value(child(tree, "index")))
         for k, other in enumerate(frame.program.instructions):
-            if other.kind == "label" and int(self._value(self._child(other.tree, "index"))) == label:
+            if other.kind == "label" and int(self._value(child(other.tree, "index"))) == label:
                 frame.pc = k
                 return
         raise ProgramFault(f"{frame.program.source}:{ins.line}: JMP to LBL[{label}], which is not defined")
@@ -311,14 +313,14 @@ class VirtualController:
         return len(program.instructions)
 
     def _select(self, frame, ins, tree):
-        value = self._value(self._child(tree, "register_ref"))
+        value = self._value(child(tree, "register_ref"))
         k = frame.pc - 1
         while k < len(frame.program.instructions):
             case = frame.program.instructions[k]
             if case.kind == "select_else" or (case.kind in ("select_stmt", "select_case") and
-                                              self._value(self._child(case.tree, "select_value")) == value):
+                                              self._value(child(case.tree, "select_value")) == value):
                 # a JMP moves pc; after a CALL the remaining case lines are passed over as no-ops
-                self._branch(frame, case, self._child(case.tree, "branch"))
+                self._branch(frame, case, child(case.tree, "branch"))
                 return
             k += 1
             if k >= len(frame.program.instructions) or frame.program.instructions[k].kind not in ("select_case",
@@ -329,7 +331,7 @@ class VirtualController:
     def _for(self, frame, ins, tree):
         exprs = [c for c in tree.children if isinstance(c, Tree) and c.data != "for_direction"]
         register, start, stop = exprs[0], self._value(exprs[1]), self._value(exprs[2])
-        self.R[int(self._value(self._child(register, "index")))] = start
+        self.R[int(self._value(child(register, "index")))] = start
         frame.loops[frame.pc - 1] = stop
 
     def _endfor(self, frame, ins):
@@ -343,9 +345,9 @@ class VirtualController:
                     depth -= 1
                     continue
                 tree = frame.program.instructions[k].tree
-                register = self._child(tree, "register_ref")
-                index = int(self._value(self._child(register, "index")))
-                down = str(self._tokens(self._child(tree, "for_direction"))[0]) == "DOWNTO"
+                register = child(tree, "register_ref")
+                index = int(self._value(child(register, "index")))
+                down = str(tokens(child(tree, "for_direction"))[0]) == "DOWNTO"
                 self.R[index] += -1 if down else 1
                 stop = frame.loops[k]
                 if (self.R[index] >= stop) if down else (self.R[index] <= stop):
@@ -354,7 +356,7 @@ class VirtualController:
         raise ProgramFault(f"{ins.line}: ENDFOR without FOR")
 
     def _call(self, ins, tree):
-        program = self._child(tree, "program")
+        program = child(tree, "program")
         name = str(program.children[0]) if isinstance(program.children[0], Token) else None
         if name is None:
             raise ProgramFault(f"{ins.line}: CALL of a program named by a string register is not run")
@@ -370,7 +372,7 @@ class VirtualController:
 
     def _wait(self, frame, ins, tree):
         logic = tree.children[1]
-        timeout = self._child(tree, "timeout")
+        timeout = child(tree, "timeout")
         deadline = self.time + self.wait_timeout
         while not self._logic(logic):
             if not self.events or self.events[0][0] > deadline:
@@ -383,7 +385,7 @@ class VirtualController:
             self._advance(self.events[0][0])
 
     def _deadlock_report(self, ins, logic) -> str:
-        signals = sorted({(str(self._tokens(node)[0]), int(self._value(self._child(node, "index"))))
+        signals = sorted({(str(tokens(node)[0]), int(self._value(child(node, "index"))))
                           for node in logic.iter_subtrees() if node.data == "io_ref"} if isinstance(logic, Tree) else set())
         states = ", ".join(f"{p}[{i}] is {'ON' if self.io.get((p, i), 0.0) else 'OFF'}" for p, i in signals)
         rules = [r for r in self.io_script.rules if (r.then[0], r.then[1]) in signals]
@@ -395,8 +397,8 @@ class VirtualController:
         target = tree.children[0].children[0]
         value_node = tree.children[2]
         if target.data == "register_ref":
-            kind = str(self._tokens(self._child(target, "register_kind"))[0])
-            index = int(self._value(self._child(target, "index")))
+            kind = str(tokens(child(target, "register_kind"))[0])
+            index = int(self._value(child(target, "index")))
             if kind == "R":
                 self.R[index] = self._value(value_node)
             return
@@ -404,7 +406,7 @@ class VirtualController:
             self.sysvars[self._sysvar_name(target)] = self._value(value_node)
             return
         if target.data == "pr_ref":
-            index = int(self._value(self._child(target, "index")))
+            index = int(self._value(child(target, "index")))
             if value_node.data == "lpos":
                 self.PR[index] = fk(self.robot, self.J, self.frames.utools.get(self.utool))
             elif value_node.data == "jpos":
@@ -413,13 +415,13 @@ class VirtualController:
                 self.PR[index] = self._target(value_node, self.stack[-1].program)[0]
 
     def _io_set(self, tree):
-        ref = self._child(tree, "io_ref")
-        port = str(self._tokens(ref)[0])
-        index = int(self._value(self._child(ref, "index")))
+        ref = child(tree, "io_ref")
+        port = str(tokens(ref)[0])
+        index = int(self._value(child(ref, "index")))
         value = tree.children[2]
         if value.data == "io_pulse":
             self._set(port, index, 1.0, self.time)
-            width = next((float(t) for t in self._tokens(value) if t.type == "NUMBER"), 0.0)
+            width = next((float(t) for t in tokens(value) if t.type == "NUMBER"), 0.0)
             self._event_count += 1
             heapq.heappush(self.events, (self.time + width, self._event_count, (port, index, 0.0)))
         else:
@@ -446,13 +448,13 @@ class VirtualController:
         self.motions.append((start, planned.trajectory))
         for ins, t0, t1 in zip(group, planned.starts, planned.ends):
             self.trace.append(TraceEntry(frame.program.name, ins.line, ins.number or 0, ins.text, start + t0,
-                                         start + t1))
+                                         start + t1, ins.kind))
         self._advance(start + planned.trajectory.duration)
         self.J = planned.trajectory.J[-1].copy()
 
     def _move(self, ins: Instruction, program: Program, J_near) -> Move:
         tree = ins.tree
-        kind = str(self._tokens(self._child(tree, "motion_type"))[0])
+        kind = str(tokens(child(tree, "motion_type"))[0])
         positions = [c for c in tree.children if isinstance(c, Tree) and c.data in ("p_ref", "pr_ref")]
         target, config = self._target(positions[-1], program)
         speed_node = next(c for c in tree.children if isinstance(c, Tree) and c.data.startswith("speed_"))
@@ -472,14 +474,14 @@ class VirtualController:
 
     def _speed(self, node: Tree) -> tuple[float, str]:
         if node.data == "speed_value":
-            return float(node.children[0]), str(self._tokens(node.children[1])[0])
+            return float(node.children[0]), str(tokens(node.children[1])[0])
         if node.data == "speed_register":
-            return self._value(node.children[0].children[0]), str(self._tokens(node.children[1])[0])
+            return self._value(node.children[0].children[0]), str(tokens(node.children[1])[0])
         raise ProgramFault(f"speed {node.data} is not run by the virtual controller")
 
     def _target(self, node: Tree, program: Program) -> tuple[np.ndarray, str | None]:
         """A 4x4 WORLD TCP pose for Cartesian records (with its CONFIG), or pendant joints (6,)."""
-        index = int(self._value(self._child(node, "index")))
+        index = int(self._value(child(node, "index")))
         if node.data == "pr_ref":
             if index not in self.PR:
                 raise ProgramFault(f"PR[{index}] is used before it is set")
@@ -512,17 +514,6 @@ class VirtualController:
         return J[0]
 
     # ---- expressions ----------------------------------------------------------------------------------------
-    @staticmethod
-    def _tokens(tree) -> list[Token]:
-        return list(tree.scan_values(lambda v: isinstance(v, Token))) if isinstance(tree, Tree) else [tree]
-
-    @staticmethod
-    def _child(tree: Tree, name: str):
-        return next((c for c in tree.children if isinstance(c, Tree) and c.data == name), None)
-
-    def _token(self, tree, type_: str) -> Token:
-        return next(t for t in self._tokens(tree) if t.type == type_)
-
     def _value(self, node) -> float:
         if isinstance(node, Token):
             return float(node) if node.type in ("INT", "NUMBER") else {"ON": 1.0, "OFF": 0.0}.get(str(node), 0.0)
@@ -535,22 +526,22 @@ class VirtualController:
         if data == "number":
             return float(node.children[0])
         if data == "negative":
-            return -float(self._token(node, "NUMBER"))
+            return -float(token_of_type(node, "NUMBER"))
         if data == "state":
             return 1.0 if str(node.children[0]) == "ON" else 0.0
         if data == "paren":
             return self._logic(node.children[1])
         if data == "register_ref":
-            kind = str(self._tokens(self._child(node, "register_kind"))[0])
-            index = int(self._value(self._child(node, "index")))
+            kind = str(tokens(child(node, "register_kind"))[0])
+            index = int(self._value(child(node, "index")))
             return self.R.get(index, 0.0) if kind == "R" else 0.0
         if data == "io_ref":
-            port = str(self._tokens(node)[0])
-            return self.io.get((port, int(self._value(self._child(node, "index")))), 0.0)
+            port = str(tokens(node)[0])
+            return self.io.get((port, int(self._value(child(node, "index")))), 0.0)
         if data == "binop":
             a, op, b = node.children
             x, y = self._value(a), self._value(b)
-            op = str(self._tokens(op)[0]) if isinstance(op, Tree) else str(op)
+            op = str(tokens(op)[0]) if isinstance(op, Tree) else str(op)
             return {"+": x + y, "-": x - y, "*": x * y, "/": x / y if y else float("inf"),
                     "DIV": float(int(x // y)) if y else 0.0, "MOD": x % y if y else 0.0}[op]
         if data in ("compare", "and_", "or_", "not_"):
@@ -564,18 +555,18 @@ class VirtualController:
     def _sysvar_name(self, node: Tree) -> str:
         """$NAME[i].$FIELD with constant indices evaluated, as one key."""
         parts = []
-        for child in node.children:
-            if isinstance(child, Token):
-                parts.append(str(child))
-            elif child.data == "index":
-                parts.append(str(int(self._value(child))))
+        for part in node.children:
+            if isinstance(part, Token):
+                parts.append(str(part))
+            elif part.data == "index":
+                parts.append(str(int(self._value(part))))
         return "".join(parts)
 
     def _logic(self, node) -> bool:
         if isinstance(node, Tree):
             if node.data == "compare":
                 a, op, b = node.children
-                x, y, op = self._value(a), self._value(b), str(self._tokens(op)[0])
+                x, y, op = self._value(a), self._value(b), str(tokens(op)[0])
                 return {"=": x == y, "<>": x != y, "<": x < y, "<=": x <= y, ">": x > y, ">=": x >= y}[op]
             if node.data == "and_":
                 return self._logic(node.children[0]) and self._logic(node.children[2])

@@ -115,10 +115,9 @@ def plan_program(robot: RobotModel, tool: Tool | None, J_start, moves: list[Move
     for seg, t0 in zip(segments, starts):
         local = t - t0
         inside = (local >= 0) & (local <= seg.duration)
-        after = local > seg.duration
-        for j in range(6):
-            pos[inside, j] += np.interp(local[inside], seg.t, seg.J[:, j]) - seg.J[0, j]
-            vel[inside, j] += np.interp(local[inside], seg.t, seg.J_dot[:, j])
-            acc[inside, j] += np.interp(local[inside], seg.t, seg.J_ddot[:, j])
-        pos[after] += seg.J[-1] - seg.J[0]
+        J, J_dot, J_ddot = seg.at(local[inside])
+        pos[inside] += J - seg.J[0]
+        vel[inside] += J_dot
+        acc[inside] += J_ddot
+        pos[local > seg.duration] += seg.J[-1] - seg.J[0]
     return Planned(Trajectory(t, pos, vel, acc), starts, ends, tuple(segments))

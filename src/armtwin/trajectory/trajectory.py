@@ -7,8 +7,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from armtwin.errors import InputError
-from armtwin.kinematics import fk
-from armtwin.model.robot import RobotModel, Tool
 
 DEFAULT_RATE_HZ = 1000.0
 
@@ -31,9 +29,11 @@ class Trajectory:
     def dt(self) -> float:
         return float(self.t[1] - self.t[0]) if len(self.t) > 1 else 0.0
 
-    def tcp(self, robot: RobotModel, tool: Tool | None) -> np.ndarray:
-        """TCP poses (N, 4, 4) in WORLD."""
-        return fk(robot, self.J, tool)
+    def at(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """J, J̇, J̈ (len(t), 6) at times t within [0, duration], by linear interpolation of the samples."""
+        t = np.asarray(t, dtype=float)
+        return tuple(np.stack([np.interp(t, self.t, x[:, j]) for j in range(6)], axis=1)
+                     for x in (self.J, self.J_dot, self.J_ddot))
 
 
 def times(duration: float, rate_hz: float = DEFAULT_RATE_HZ) -> np.ndarray:
