@@ -25,8 +25,9 @@ from armtwin.conventions import serial_rate_map, serial_rate_map_inverse
 from armtwin.dynamics.model import DynamicsModel
 
 _PACKAGE = Path(__file__).resolve().parents[1]
-#: The modules whose compiled functions call into one another (this one, the plant and loop, the control laws).
-_COMPILED_SOURCES = ("dynamics/compiled.py", "simulation/*.py", "control/*.py")
+#: The modules whose compiled functions call into one another (this one, the plant and loop, the control laws,
+#: the time-optimal planner's constraints).
+_COMPILED_SOURCES = ("dynamics/compiled.py", "simulation/*.py", "control/*.py", "trajectory/topp_constraints.py")
 
 
 def forget_stale_cache(package: Path = _PACKAGE) -> bool:

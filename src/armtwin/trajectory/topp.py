@@ -1,13 +1,14 @@
-"""Time-optimal path parametrisation (TOPP-RA, Pham & Pham 2018, via toppra) under joint speed, acceleration
-and torque limits, and a limit on the charge's linear acceleration: the thesis's "fast, but no material lost".
+"""Time-optimal path parametrisation (TOPP-RA, Pham & Pham 2018) under joint speed, acceleration and torque
+limits, and a limit on the charge's linear acceleration: the thesis's "fast, but no material lost".
 
 Along a geometric path J(s), with x = ṡ² and u = s̈, J̇ = J'·ṡ and J̈ = J'·u + J''·x, so
 - the torque τ = M·J̈ + C·J̇ + G = a_τ·u + b_τ·x + c_τ with a_τ = RNEA(J, 0, J') − G, b_τ = RNEA(J, J', J'') − G,
   c_τ = G (the motors' limits are lowered by the friction at full speed, which is not quadratic in ṡ);
 - the TCP's linear acceleration a = J_v·J̈ + J̇_v·J̇ = a_p·u + b_p·x, with a_p the TCP acceleration for (J, 0, J')
-  and b_p for (J, J', J'') (the classical acceleration, pinocchio);
+  and b_p for (J, J', J'') (the classical acceleration);
 and both are linear in (u, x), which is what TOPP-RA needs; |a| ≤ A becomes a polygon in the plane in which
-a can lie at each grid point (topp_constraints.PayloadAcceleration).
+a can lie at each grid point. topp_constraints evaluates these rows at every grid point in one compiled call,
+topp_compiled solves TOPP-RA on them; topp_reference solves the same problem with toppra, for the tests.
 """
 
 from __future__ import annotations
@@ -16,8 +17,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armtwin.dynamics import DynamicsModel, gravity, rnea, tcp_acceleration
+from scipy.interpolate import CubicSpline
+
+from armtwin.dynamics import DynamicsModel
+from armtwin.dynamics.compiled import Buffers, CompiledModel
 from armtwin.errors import Infeasible, InputError
+from armtwin.trajectory.topp_compiled import topp_ra
+from armtwin.trajectory.topp_constraints import GridTerms, PathBounds, grid_terms, loads, rows
 from armtwin.trajectory.trajectory import DEFAULT_RATE_HZ, Trajectory, times
 
 @dataclass(frozen=True)
@@ -75,6 +81,31 @@ def time_optimal(dyn: DynamicsModel, waypoints: np.ndarray, limits: Limits = Lim
     TOPP-RA meets the limits at its grid points; between them a limit can be passed by a little. The result is
     checked at the grid points and midway between them, and slowed uniformly in time (t → k·t divides speeds by
     k and accelerations by k²) until every limit holds there."""
+    path, knots = spline_path(waypoints, path_parameter)
+    grid = path_grid(knots, gridpoints)
+    bounds = path_bounds(dyn, limits)
+    arm, buf = CompiledModel.of(dyn), Buffers.new()
+    law, terms = optimal_law(arm, buf, path, grid, bounds)
+    if limits.payload_jerk is not None:
+        law = smooth_jerk(law, np.linalg.norm(terms.p_a, axis=1), limits.payload_jerk, 1.0 / rate_hz)
+    robot = dyn.robot
+    k = _slowdown_loads(arm, buf, path, law, bounds, limits.tcp_speed)
+    if isinstance(law, TimeLaw):
+        k = max(k, _slowdown_at_grid(law, terms, bounds, limits.tcp_speed))
+    t = times(law.duration, rate_hz)
+    samples = _derivatives(path, law, t)
+    k = max(k, _slowdown_kinematic(*samples[1:], limits.speed_scale * robot.limits.speed,
+                                   limits.accel_scale * robot.drives.acceleration))
+    if k > 1.0:
+        t = times(k * law.duration, rate_hz)
+        J, J_dot, J_ddot = _derivatives(path, law, t / k)
+        samples = J, J_dot / k, J_ddot / k ** 2
+    return Trajectory(t, *samples)
+
+
+def spline_path(waypoints, path_parameter=None) -> tuple[CubicSpline, np.ndarray]:
+    """J(s), the not-a-knot cubic spline through the waypoints (K, 6) at the path parameter (K,), by default
+    the cumulative distance between the waypoints in joint space (rad); and that parameter."""
     waypoints = np.asarray(waypoints, dtype=float)
     if waypoints.ndim != 2 or waypoints.shape[1] != 6 or len(waypoints) < 2 or not np.all(np.isfinite(waypoints)):
         raise InputError("waypoints must be a finite (K, 6) array with K >= 2")
@@ -83,52 +114,44 @@ def time_optimal(dyn: DynamicsModel, waypoints: np.ndarray, limits: Limits = Lim
         if np.any(steps < 1e-12):
             raise InputError("two consecutive waypoints coincide")
         path_parameter = np.concatenate([[0.0], np.cumsum(steps)])
-    import toppra
-    import toppra.algorithm
-    import toppra.constraint
+    knots = np.asarray(path_parameter, dtype=float)
+    if knots.shape != (len(waypoints),) or not np.all(np.isfinite(knots)) or np.any(np.diff(knots) <= 0):
+        raise InputError(f"the path parameter must be {len(waypoints)} finite, strictly increasing values")
+    return CubicSpline(knots, waypoints), knots
 
-    from armtwin.trajectory.topp_constraints import PayloadAcceleration, TcpSpeedConstraint, TorqueConstraint
 
-    path = toppra.SplineInterpolator(path_parameter, waypoints)
-    robot, m = dyn.robot, limits.margin
-    v = limits.speed_scale * robot.limits.speed
-    a = limits.accel_scale * robot.drives.acceleration
-    data = dyn.create_data()
-    torque = TorqueConstraint(dyn, m * limits.torque_scale, data)
-    constraints = [toppra.constraint.JointVelocityConstraint(np.stack([-m * v, m * v], axis=1)),
-                   toppra.constraint.JointAccelerationConstraint(np.stack([-m * a, m * a], axis=1)), torque]
-    payload = None
-    if limits.payload_accel is not None:
-        payload = PayloadAcceleration(dyn, m * limits.payload_accel, data=data)
-        constraints.extend(payload.constraints())
-    if limits.tcp_speed is not None:
-        constraints.append(TcpSpeedConstraint(dyn, m * limits.tcp_speed, data))
-    grid = np.linspace(0.0, path.duration, (gridpoints or 200) + 1)
-    if gridpoints is None and len(waypoints) > 10:
-        knots = np.concatenate([path_parameter, 0.5 * (path_parameter[1:] + path_parameter[:-1])])
-        grid = np.unique(np.concatenate([grid, knots]))
-    solver = toppra.algorithm.TOPPRA(constraints, path, gridpoints=grid)
-    u, s_dot, _ = solver.compute_parameterization(0.0, 0.0)[:3]
-    if u is None or s_dot is None or not np.all(np.isfinite(s_dot)):
-        raise Infeasible("no motion along this path meets the limits (TOPP-RA found the path infeasible)")
-    law = TimeLaw.of(grid, s_dot, u)
-    if limits.payload_jerk is not None:
-        law = smooth_jerk(dyn, path, law, limits.payload_jerk, 1.0 / rate_hz)
-    inside = law.t[:-1, None] + np.diff(law.t)[:, None] * np.array([0.0, 0.5, 1.0 - 1e-9])
-    if isinstance(law, TimeLaw):
-        # At the grid points (either side) TOPP-RA's own coefficients give the torque and the charge's
-        # acceleration; only the midpoints need the dynamics evaluated again.
-        k_dynamic = max(_slowdown_at_grid(law, torque, payload),
-                        _slowdown_dynamic(dyn, path, law, inside[:, 1], torque, payload, payload and payload.limit))
-    else:
-        k_dynamic = _slowdown_dynamic(dyn, path, law, inside.ravel(), torque, payload, payload and payload.limit)
-    k = max(_slowdown_kinematic(path, law, times(law.duration, rate_hz), v, a),
-            _slowdown_tcp(dyn, data, path, law, inside.ravel(), limits.tcp_speed), k_dynamic)
-    t = times(k * law.duration, rate_hz)
-    s, sd, sdd = law(t / k)
-    sd, sdd = sd / k, sdd / k ** 2
-    Js = path(s, 1)
-    return Trajectory(t, path(s), Js * sd[:, None], path(s, 2) * sd[:, None] ** 2 + Js * sdd[:, None])
+def path_grid(knots: np.ndarray, gridpoints: int | None = None) -> np.ndarray:
+    """TOPP-RA's grid on the path parameter: `gridpoints` uniform intervals (default 200), and by default with
+    more than 10 knots also every knot and the midpoints between them."""
+    if gridpoints is not None and (int(gridpoints) != gridpoints or gridpoints < 1):
+        raise InputError(f"the grid needs a whole number of intervals >= 1, got {gridpoints}")
+    grid = np.linspace(knots[0], knots[-1], int(gridpoints or 200) + 1)
+    if gridpoints is None and len(knots) > 10:
+        grid = np.unique(np.concatenate([grid, knots, 0.5 * (knots[1:] + knots[:-1])]))
+    return grid
+
+
+def path_bounds(dyn: DynamicsModel, limits: Limits) -> PathBounds:
+    """The limits as bounds along the path, each multiplied by the margin."""
+    robot = dyn.robot
+    return PathBounds.of(dyn, limits.speed_scale * robot.limits.speed, limits.accel_scale * robot.drives.acceleration,
+                         limits.torque_scale, limits.tcp_speed, limits.payload_accel, limits.margin)
+
+
+def optimal_law(arm: CompiledModel, buf: Buffers, path: CubicSpline, grid: np.ndarray,
+                bounds: PathBounds) -> tuple["TimeLaw", GridTerms]:
+    """TOPP-RA on the grid (topp_compiled.topp_ra) under the bounds (topp_constraints.rows) for the arm
+    (CompiledModel.of a DynamicsModel, with its Buffers): the time law, and the dynamics at the grid points it
+    was solved with."""
+    J_s, J_ss = path(grid, 1), path(grid, 2)
+    terms = grid_terms(arm, buf, path(grid), J_s, J_ss)
+    constraints = rows(bounds, J_s, J_ss, terms)
+    K, x, u = np.empty((len(grid), 2)), np.empty(len(grid)), np.empty(len(grid) - 1)
+    failed = topp_ra(grid, constraints.a, constraints.b, constraints.c, constraints.x_max, K, x, u)
+    if failed >= 0:
+        raise Infeasible("no motion along this path meets the limits (TOPP-RA found the path infeasible at "
+                         f"s = {grid[failed]:.4g} of {grid[-1]:.4g})")
+    return TimeLaw.of(grid, np.sqrt(x), u), terms
 
 
 @dataclass(frozen=True)
@@ -149,16 +172,15 @@ class SampledLaw:
         return np.interp(t, self.t, self.s), np.interp(t, self.t, self.s_dot), np.interp(t, self.t, self.s_ddot)
 
 
-def smooth_jerk(dyn: DynamicsModel, path, law: TimeLaw, jerk: float, dt: float) -> SampledLaw:
+def smooth_jerk(law: TimeLaw, dp_ds: np.ndarray, jerk: float, dt: float) -> SampledLaw:
     """Re-time the path with ruckig (online, one step per dt) so that s⃛ is bounded: ṡ stays under TOPP-RA's
-    optimal ṡ(s), s̈ within the largest |s̈| TOPP-RA used, and s⃛ ≤ jerk / max|dp/ds|, which bounds the charge's
-    jerk to first order. The caller's check between grid points then restores every limit by uniform slowing."""
+    optimal ṡ(s), s̈ within the largest |s̈| TOPP-RA used, and s⃛ ≤ jerk / max|dp/ds| (dp_ds: the TCP speed per
+    ṡ at the grid points, m/rad), which bounds the charge's jerk to first order. The caller's check between grid
+    points then restores every limit by uniform slowing."""
     if not (np.isfinite(jerk) and jerk > 0):
         raise InputError(f"the charge jerk limit must be positive (m/s³), got {jerk}")
     from ruckig import InputParameter, OutputParameter, Result, Ruckig
 
-    J, Js = path(law.s), path(law.s, 1)
-    dp_ds = np.linalg.norm(tcp_acceleration(dyn, dyn.create_data(), J, np.zeros_like(J), Js), axis=1)
     s_jerk = jerk / max(float(dp_ds.max()), 1e-9)
     a_max = max(float(np.abs(law.u).max()), 1e-9)
     otg, inp, out = Ruckig(1, dt), InputParameter(1), OutputParameter(1)
@@ -181,50 +203,47 @@ def smooth_jerk(dyn: DynamicsModel, path, law: TimeLaw, jerk: float, dt: float) 
 
 
 def _derivatives(path, law, t):
+    """J, J̇, J̈ at times t of the law along the path: J̇ = J'·ṡ, J̈ = J''·ṡ² + J'·s̈."""
     s, sd, sdd = law(t)
     Js = path(s, 1)
     return path(s), Js * sd[:, None], path(s, 2) * sd[:, None] ** 2 + Js * sdd[:, None]
 
 
-def _slowdown_kinematic(path, law, t, v, a) -> float:
-    """The smallest k >= 1 for which the motion timed t → k·t keeps the joint speed and acceleration limits
-    at the times t (speeds scale by 1/k, accelerations by 1/k²)."""
-    _, J_dot, J_ddot = _derivatives(path, law, t)
+def _slowdown_kinematic(J_dot, J_ddot, v, a) -> float:
+    """The smallest k >= 1 for which the motion timed t → k·t keeps the joint speeds v and accelerations a
+    at its samples (speeds scale by 1/k, accelerations by 1/k²)."""
     return float(np.sqrt(max(1.0, float(np.max(np.abs(J_dot) / v)) ** 2, float(np.max(np.abs(J_ddot) / a)))))
 
 
-def _slowdown_tcp(dyn, data, path, law, t, limit) -> float:
-    """The same for the TCP speed (it scales by 1/k)."""
-    if limit is None:
-        return 1.0
-    J, J_dot, _ = _derivatives(path, law, t)
-    speed = np.linalg.norm(tcp_acceleration(dyn, data, J, np.zeros_like(J), J_dot), axis=1)
-    return max(1.0, float(np.max(speed)) / limit)
-
-
-def _slowdown_dynamic(dyn, path, law, t, torque, payload, payload_limit) -> float:
-    """The same for the motor torques (the gravity part does not scale) and the charge's acceleration."""
-    J, J_dot, J_ddot = _derivatives(path, law, t)
-    G = gravity(dyn, torque.data, J)
-    k2 = _torque_slowdown2(rnea(dyn, torque.data, J, J_dot, J_ddot) - G, G, torque.g[:6])
-    if payload is not None:
-        accel = np.linalg.norm(tcp_acceleration(dyn, payload.data, J, J_dot, J_ddot), axis=1)
-        k2 = max(k2, float(np.max(accel)) / payload_limit)
+def _slowdown_loads(arm, buf, path, law, bounds: PathBounds, tcp_limit: float | None) -> float:
+    """The same for the motor torques (the gravity part does not scale), the charge's acceleration and the TCP
+    speed (it scales by 1/k), between the grid points: midway for a TimeLaw, whose grid points
+    _slowdown_at_grid checks; else at the start, middle and end of every interval."""
+    fractions = np.array([0.5]) if isinstance(law, TimeLaw) else np.array([0.0, 0.5, 1.0 - 1e-9])
+    t = (law.t[:-1, None] + np.diff(law.t)[:, None] * fractions).ravel()
+    at = loads(arm, buf, *_derivatives(path, law, t))
+    k2 = _torque_slowdown2(at.tau_moving, at.G, bounds.torque)
+    if np.isfinite(bounds.payload_limit):
+        k2 = max(k2, float(np.max(np.linalg.norm(at.tcp_accel, axis=1))) / bounds.payload_limit)
+    if tcp_limit is not None:
+        k2 = max(k2, (float(np.max(np.linalg.norm(at.tcp_velocity, axis=1))) / tcp_limit) ** 2)
     return float(np.sqrt(k2))
 
 
-def _slowdown_at_grid(law: TimeLaw, torque, payload) -> float:
-    """_slowdown_dynamic at both sides of every grid point (the start of interval i with its s̈ = u_i, and its
-    end), from the coefficients the constraints computed there: τ = a·u + b·ṡ² + G, a_TCP = a_p·u + b_p·ṡ²."""
+def _slowdown_at_grid(law: TimeLaw, terms: GridTerms, bounds: PathBounds, tcp_limit: float | None) -> float:
+    """_slowdown_loads at both sides of every grid point (the start of interval i with its s̈ = u_i, and its
+    end), from the coefficients TOPP-RA was solved with: τ = a·u + b·ṡ² + G, a_TCP = a_p·u + b_p·ṡ², and the TCP
+    speed |a_p|·ṡ."""
     x = law.s_dot ** 2
     sides = ((slice(None, -1), x[:-1]), (slice(1, None), x[1:]))
-    a, b, G = torque.at_grid
-    k2 = max(_torque_slowdown2(a[i] * law.u[:, None] + b[i] * xs[:, None], G[i], torque.g[:6]) for i, xs in sides)
-    if payload is not None:
-        a_p, b_p = payload.at_grid
+    k2 = max(_torque_slowdown2(terms.tau_a[i] * law.u[:, None] + terms.tau_b[i] * xs[:, None], terms.G[i], bounds.torque)
+             for i, xs in sides)
+    if np.isfinite(bounds.payload_limit):
         for i, xs in sides:
-            accel = np.linalg.norm(a_p[i] * law.u[:, None] + b_p[i] * xs[:, None], axis=1)
-            k2 = max(k2, float(np.max(accel)) / payload.limit)
+            accel = np.linalg.norm(terms.p_a[i] * law.u[:, None] + terms.p_b[i] * xs[:, None], axis=1)
+            k2 = max(k2, float(np.max(accel)) / bounds.payload_limit)
+    if tcp_limit is not None:
+        k2 = max(k2, (float(np.max(np.linalg.norm(terms.p_a, axis=1) * law.s_dot)) / tcp_limit) ** 2)
     return float(np.sqrt(k2))
 
 
