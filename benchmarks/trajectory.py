@@ -1,6 +1,8 @@
-"""Planning speed: a 9-waypoint TOPP-RA problem with joint, torque and charge-acceleration limits, against
-toppra alone on the same path with joint limits only; and a ruckig jerk-limited point-to-point move, against
-armtwin's synchronised trapezoid (FANUC J) on the same joints.
+"""Planning speed: a 9-waypoint TOPP-RA problem with joint, torque and charge-acceleration limits (armtwin's
+compiled TOPP-RA, the whole time_optimal call), against toppra alone on the same path and grid with joint
+limits only; the TOPP-RA solve alone, compiled and by toppra with armtwin's constraints (the former path, the
+same rows from pinocchio); the thesis cell's transfer (dense waypoints, TCP speed limit) the same way; and a
+ruckig jerk-limited point-to-point move, against armtwin's synchronised trapezoid (FANUC J) on the same joints.
 
 Run: make bench, or python benchmarks/trajectory.py [--json] [--repeats N].
 """
@@ -20,20 +22,43 @@ from ruckig import InputParameter, Ruckig, Trajectory as RuckigTrajectory
 from common import best_time, print_table
 
 from armtwin import load_robot
+from armtwin.cell import load_cell
 from armtwin.dynamics import Payload, build_dynamics
+from armtwin.dynamics.compiled import Buffers, CompiledModel
 from armtwin.trajectory import Limits, synchronized_profile, time_optimal
-
+from armtwin.trajectory.topp import optimal_law, path_bounds, path_grid, spline_path
+from armtwin.trajectory.topp_reference import toppra_law
+from armtwin.trajectory.transfer import transfer_waypoints
 
 
 def toppra_alone(robot, waypoints):
-    """The bare toppra call: the same spline, joint speed and acceleration limits, 200 grid intervals."""
-    ss = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(waypoints, axis=0), axis=1))])
-    path = toppra.SplineInterpolator(ss, waypoints)
+    """The bare toppra call: the same spline and grid as time_optimal (200 intervals; with more than 10
+    waypoints also the knots and their midpoints), joint speed and acceleration limits."""
+    path, knots = spline_path(waypoints)
+    path = toppra.SplineInterpolator(knots, waypoints)
     v, a = robot.limits.speed, robot.drives.acceleration
     constraints = [toppra.constraint.JointVelocityConstraint(np.stack([-v, v], axis=1)),
                    toppra.constraint.JointAccelerationConstraint(np.stack([-a, a], axis=1))]
-    solver = toppra.algorithm.TOPPRA(constraints, path, gridpoints=np.linspace(0, path.duration, 201))
+    solver = toppra.algorithm.TOPPRA(constraints, path, gridpoints=path_grid(knots))
     return solver.compute_parameterization(0.0, 0.0)
+
+
+def solvers(dyn, waypoints, limits):
+    """The TOPP-RA solve alone on time_optimal's grid: compiled, and by toppra with the same constraints."""
+    path, knots = spline_path(waypoints)
+    grid, bounds = path_grid(knots), path_bounds(dyn, limits)
+    return (lambda: optimal_law(CompiledModel.of(dyn), Buffers.new(), path, grid, bounds),
+            lambda: toppra_law(dyn, knots, waypoints, grid, bounds))
+
+
+def cell_transfer(robot):
+    """The thesis cell's transfer waypoints, its charge on the gripper and its limits (cell/transfer.py)."""
+    cell = load_cell()
+    tool, spec = robot.tool(cell.tool), cell.transfer
+    waypoints = transfer_waypoints(robot, tool, cell.pose(spec.pick), cell.pose(spec.place), cell.config,
+                                   cell.pose(spec.retreat), [cell.pose(v) for v in spec.vias], cell.pose(spec.approach))
+    dyn = build_dynamics(robot, tool, Payload.at_tcp(cell.charge_kg, tool))
+    return dyn, waypoints, Limits(payload_accel=cell.charge_accel_limit, tcp_speed=robot.tcp_speed)
 
 
 def main() -> int:
@@ -68,6 +93,18 @@ def main() -> int:
     }
     result["topp_overhead_vs_toppra_alone"] = (result["topp_9_waypoints_torque_payload_ms"]
                                                / result["toppra_alone_joint_limits_ms"])
+    compiled, by_toppra = solvers(dyn, waypoints, limits)
+    result["topp_solve_compiled_torque_payload_ms"] = best_time(compiled, args.repeats) * 1e3
+    result["topp_solve_toppra_torque_payload_ms"] = best_time(by_toppra, args.repeats) * 1e3
+    result["topp_solve_compiled_vs_toppra"] = (result["topp_solve_compiled_torque_payload_ms"]
+                                               / result["topp_solve_toppra_torque_payload_ms"])
+    cell_dyn, cell_waypoints, cell_limits = cell_transfer(robot)
+    result["cell_transfer_waypoints"] = len(cell_waypoints)
+    result["topp_cell_transfer_ms"] = best_time(lambda: time_optimal(cell_dyn, cell_waypoints, cell_limits),
+                                                args.repeats) * 1e3
+    result["toppra_alone_cell_transfer_ms"] = best_time(lambda: toppra_alone(robot, cell_waypoints), args.repeats) * 1e3
+    result["topp_cell_transfer_vs_toppra_alone"] = (result["topp_cell_transfer_ms"]
+                                                    / result["toppra_alone_cell_transfer_ms"])
     if args.json:
         print(json.dumps(result))
     else:

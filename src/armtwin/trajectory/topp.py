@@ -22,6 +22,7 @@ from scipy.interpolate import CubicSpline
 from armtwin.dynamics import DynamicsModel
 from armtwin.dynamics.compiled import Buffers, CompiledModel
 from armtwin.errors import Infeasible, InputError
+from armtwin.jit import njit
 from armtwin.trajectory.topp_compiled import topp_ra
 from armtwin.trajectory.topp_constraints import GridTerms, PathBounds, grid_terms, loads, rows
 from armtwin.trajectory.trajectory import DEFAULT_RATE_HZ, Trajectory, times
@@ -92,14 +93,16 @@ def time_optimal(dyn: DynamicsModel, waypoints: np.ndarray, limits: Limits = Lim
     k = _slowdown_loads(arm, buf, path, law, bounds, limits.tcp_speed)
     if isinstance(law, TimeLaw):
         k = max(k, _slowdown_at_grid(law, terms, bounds, limits.tcp_speed))
-    t = times(law.duration, rate_hz)
-    samples = _derivatives(path, law, t)
-    k = max(k, _slowdown_kinematic(*samples[1:], limits.speed_scale * robot.limits.speed,
-                                   limits.accel_scale * robot.drives.acceleration))
-    if k > 1.0:
+    # The joint speeds and accelerations are checked on the samples of the motion slowed by k; where they
+    # need more, the motion is slowed again and sampled anew.
+    v, a = limits.speed_scale * robot.limits.speed, limits.accel_scale * robot.drives.acceleration
+    t = times(k * law.duration, rate_hz)
+    samples = _samples(path, law, t, k)
+    more = _slowdown_kinematic(*samples[1:], v, a)
+    if more > 1.0:
+        k *= more
         t = times(k * law.duration, rate_hz)
-        J, J_dot, J_ddot = _derivatives(path, law, t / k)
-        samples = J, J_dot / k, J_ddot / k ** 2
+        samples = _samples(path, law, t, k)
     return Trajectory(t, *samples)
 
 
@@ -143,8 +146,8 @@ def optimal_law(arm: CompiledModel, buf: Buffers, path: CubicSpline, grid: np.nd
     """TOPP-RA on the grid (topp_compiled.topp_ra) under the bounds (topp_constraints.rows) for the arm
     (CompiledModel.of a DynamicsModel, with its Buffers): the time law, and the dynamics at the grid points it
     was solved with."""
-    J_s, J_ss = path(grid, 1), path(grid, 2)
-    terms = grid_terms(arm, buf, path(grid), J_s, J_ss)
+    J, J_s, J_ss = _along(path, grid, np.ones_like(grid), np.zeros_like(grid))
+    terms = grid_terms(arm, buf, J, J_s, J_ss)
     constraints = rows(bounds, J_s, J_ss, terms)
     K, x, u = np.empty((len(grid), 2)), np.empty(len(grid)), np.empty(len(grid) - 1)
     failed = topp_ra(grid, constraints.a, constraints.b, constraints.c, constraints.x_max, K, x, u)
@@ -202,11 +205,33 @@ def smooth_jerk(law: TimeLaw, dp_ds: np.ndarray, jerk: float, dt: float) -> Samp
     return SampledLaw(np.arange(len(s)) * dt, s, sd, sdd)
 
 
-def _derivatives(path, law, t):
-    """J, J̇, J̈ at times t of the law along the path: J̇ = J'·ṡ, J̈ = J''·ṡ² + J'·s̈."""
-    s, sd, sdd = law(t)
-    Js = path(s, 1)
-    return path(s), Js * sd[:, None], path(s, 2) * sd[:, None] ** 2 + Js * sdd[:, None]
+def _along(path: CubicSpline, s, s_dot, s_ddot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """J, J̇ = J'·ṡ and J̈ = J''·ṡ² + J'·s̈ along the path at s (N,) with the speeds and accelerations given."""
+    J, J_dot, J_ddot = np.empty((len(s), 6)), np.empty((len(s), 6)), np.empty((len(s), 6))
+    _spline_chain(path.x, path.c, s, s_dot, s_ddot, J, J_dot, J_ddot)
+    return J, J_dot, J_ddot
+
+
+def _samples(path: CubicSpline, law, t, k: float = 1.0):
+    """J, J̇, J̈ at times t of the law slowed uniformly by k (t → k·t: ṡ/k, s̈/k²)."""
+    s, s_dot, s_ddot = law(t / k)
+    return _along(path, s, s_dot / k, s_ddot / k ** 2)
+
+
+@njit
+def _spline_chain(breaks, c, s, s_dot, s_ddot, J, J_dot, J_ddot):
+    """_along on the piecewise cubic J(s) = Σ_m c[m, i]·(s − breaks[i])^(3−m) (scipy's PPoly layout, the end
+    pieces extended beyond the ends), by Horner's rule for J, J' and J''."""
+    last = len(breaks) - 2
+    for n in range(len(s)):
+        i = min(max(np.searchsorted(breaks, s[n], side="right") - 1, 0), last)
+        d = s[n] - breaks[i]
+        for j in range(c.shape[2]):
+            c0, c1, c2, c3 = c[0, i, j], c[1, i, j], c[2, i, j], c[3, i, j]
+            J_s = (3.0 * c0 * d + 2.0 * c1) * d + c2
+            J[n, j] = ((c0 * d + c1) * d + c2) * d + c3
+            J_dot[n, j] = J_s * s_dot[n]
+            J_ddot[n, j] = (6.0 * c0 * d + 2.0 * c1) * s_dot[n] ** 2 + J_s * s_ddot[n]
 
 
 def _slowdown_kinematic(J_dot, J_ddot, v, a) -> float:
@@ -221,7 +246,7 @@ def _slowdown_loads(arm, buf, path, law, bounds: PathBounds, tcp_limit: float | 
     _slowdown_at_grid checks; else at the start, middle and end of every interval."""
     fractions = np.array([0.5]) if isinstance(law, TimeLaw) else np.array([0.0, 0.5, 1.0 - 1e-9])
     t = (law.t[:-1, None] + np.diff(law.t)[:, None] * fractions).ravel()
-    at = loads(arm, buf, *_derivatives(path, law, t))
+    at = loads(arm, buf, *_samples(path, law, t))
     k2 = _torque_slowdown2(at.tau_moving, at.G, bounds.torque)
     if np.isfinite(bounds.payload_limit):
         k2 = max(k2, float(np.max(np.linalg.norm(at.tcp_accel, axis=1))) / bounds.payload_limit)
