@@ -14,7 +14,8 @@ import numba
 from numba.core import event
 
 #: About how long (s, on a 2-core machine) compiling each package's kernels takes on the first run.
-COMPILE_ESTIMATE_S = {"armtwin.kinematics": 10, "armtwin.dynamics": 60, "armtwin.control": 30, "armtwin.simulation": 30}
+COMPILE_ESTIMATE_S = {"armtwin.kinematics": 10, "armtwin.dynamics": 60, "armtwin.control": 30, "armtwin.simulation": 30,
+                      "armtwin.trajectory": 10}
 
 #: The decorator of every armtwin kernel: machine code cached on disk, the GIL released, and numpy's error
 #: model (x / 0 is inf, not ZeroDivisionError: the check would keep loops from being vectorised).

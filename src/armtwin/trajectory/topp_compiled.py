@@ -33,6 +33,10 @@ U_BOX = 1e8
 ROW_TOL = 1e-9
 #: Rows whose directions differ by less than this (sine of the angle) are parallel.
 PARALLEL = 1e-12
+#: The forward pass keeps x_(i+1) this little below what u_i reaches (the larger of the two), off the edge of
+#: K_(i+1): at a vertex of the next stage's polygon a single u is left, and round-off could take it away or
+#: leave only a stop (toppra's constants, with which the two solvers agree).
+X_BACKOFF, X_BACKOFF_REL = 1e-8, 1e-4
 
 
 @njit
@@ -147,8 +151,8 @@ def controllable_sets(grid, a, b, c, x_max, K) -> int:
 
 @njit
 def forward_pass(grid, a, b, c, K, x, u) -> int:
-    """Greedy forward pass from rest: the largest u_i at x_i that keeps x_(i+1) = x_i + 2Δ_i·u_i in K_(i+1),
-    into u (N,) and x (N + 1,). Returns −1, or the stage at which no u is left (round-off only, once the
+    """Greedy forward pass from rest: the largest u_i at x_i that keeps x_(i+1) = x_i + 2Δ_i·u_i in K_(i+1)
+    (less X_BACKOFF), into u (N,) and x (N + 1,). Returns −1, or the stage at which no u is left (round-off only, once the
     controllable sets exist)."""
     N = len(grid) - 1
     size = 2 + 2 * a.shape[1]
@@ -171,8 +175,11 @@ def forward_pass(grid, a, b, c, K, x, u) -> int:
                 return i
         if lo - hi > ROW_TOL / s_lo + ROW_TOL / s_hi:
             return i
-        u[i] = hi
-        x[i + 1] = min(K[i + 1, 1], max(K[i + 1, 0], x[i] + 2.0 * (grid[i + 1] - grid[i]) * hi))
+        delta = grid[i + 1] - grid[i]
+        reached = x[i] + 2.0 * delta * hi
+        reached = max(reached - X_BACKOFF, (1.0 - X_BACKOFF_REL) * reached)
+        x[i + 1] = min(K[i + 1, 1], max(K[i + 1, 0], reached))
+        u[i] = (x[i + 1] - x[i]) / (2.0 * delta)
     return -1
 
 
