@@ -98,6 +98,36 @@ def test_compiled_topp_ra_agrees_with_toppra_and_keeps_every_limit_at_every_grid
     assert binding > 0.99 or case == "joint and torque limits"  # the dynamic limits are reached somewhere
 
 
+def test_random_problems_agree_with_toppra(ic, gripper):
+    """Random walks of 2 to 60 waypoints, payloads up to 150 kg, weakened drives, coarse and fine grids, every
+    kind of limit: the same verdict and, when feasible, the same duration."""
+    rng = np.random.default_rng(7)
+    feasible = 0
+    for _ in range(24):
+        drives = replace(ic.drives, torque_limit=ic.drives.torque_limit * rng.uniform(0.3, 1.0))
+        model = build_dynamics(ic, gripper, Payload(float(rng.choice([0.0, 50.0, 150.0])), gripper.T_flange_tcp[:3, 3]),
+                               drives=drives)
+        step = rng.uniform(0.02, 0.5)
+        waypoints = ic.poses["qn"] + np.cumsum(rng.uniform(-step, step, (int(rng.choice([2, 5, 20, 60])), 6)), axis=0)
+        limits = Limits(payload_accel=rng.choice([None, 0.5, 5.0]), tcp_speed=rng.choice([None, 0.3, 2.0]),
+                        speed_scale=rng.uniform(0.2, 1.0))
+        path, knots = spline_path(waypoints)
+        grid = path_grid(knots, None if rng.random() < 0.5 else int(rng.integers(10, 400)))
+        bounds = path_bounds(model, limits)
+        try:
+            reference = toppra_law(model, knots, waypoints, grid, bounds).duration
+        except Infeasible:
+            reference = None
+        if reference is None:
+            with pytest.raises(Infeasible):
+                optimal_law(CompiledModel.of(model), Buffers.new(), path, grid, bounds)
+            continue
+        law, _ = optimal_law(CompiledModel.of(model), Buffers.new(), path, grid, bounds)
+        assert law.duration == pytest.approx(reference, rel=1e-3)
+        feasible += 1
+    assert 12 <= feasible < 24  # both verdicts were tried
+
+
 def test_time_optimal_matches_the_toppra_path_after_its_checks(ic, gripper, dyn):
     """The whole call, the check between grid points and the sampling included, against the old path's result."""
     waypoints = _transfer(ic, gripper)
