@@ -4,6 +4,10 @@ limits only; the TOPP-RA solve alone, compiled and by toppra with armtwin's cons
 same rows from pinocchio); the thesis cell's transfer (dense waypoints, TCP speed limit) the same way; and a
 ruckig jerk-limited point-to-point move, against armtwin's synchronised trapezoid (FANUC J) on the same joints.
 
+The headline pair is also timed on the CPU time of this process (`*_cpu_ms`): on a shared machine the wall
+time also counts the time other jobs hold the cores, and a call of a few ms is interrupted more often the longer
+it runs.
+
 Run: make bench, or python benchmarks/trajectory.py [--json] [--repeats N].
 """
 
@@ -12,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 
 import numpy as np
 import toppra
@@ -41,6 +46,16 @@ def toppra_alone(robot, waypoints):
                    toppra.constraint.JointAccelerationConstraint(np.stack([-a, a], axis=1))]
     solver = toppra.algorithm.TOPPRA(constraints, path, gridpoints=path_grid(knots))
     return solver.compute_parameterization(0.0, 0.0)
+
+
+def best_cpu_time(fn, repeats: int) -> float:
+    """Smallest CPU time (s) of this process over `repeats` calls."""
+    best = np.inf
+    for _ in range(repeats):
+        c0 = time.process_time()
+        fn()
+        best = min(best, time.process_time() - c0)
+    return best
 
 
 def solvers(dyn, waypoints, limits):
@@ -93,6 +108,11 @@ def main() -> int:
     }
     result["topp_overhead_vs_toppra_alone"] = (result["topp_9_waypoints_torque_payload_ms"]
                                                / result["toppra_alone_joint_limits_ms"])
+    result["topp_9_waypoints_torque_payload_cpu_ms"] = best_cpu_time(lambda: time_optimal(dyn, waypoints, limits),
+                                                                     args.repeats) * 1e3
+    result["toppra_alone_joint_limits_cpu_ms"] = best_cpu_time(lambda: toppra_alone(robot, waypoints), args.repeats) * 1e3
+    result["topp_overhead_vs_toppra_alone_cpu"] = (result["topp_9_waypoints_torque_payload_cpu_ms"]
+                                                   / result["toppra_alone_joint_limits_cpu_ms"])
     compiled, by_toppra = solvers(dyn, waypoints, limits)
     result["topp_solve_compiled_torque_payload_ms"] = best_time(compiled, args.repeats) * 1e3
     result["topp_solve_toppra_torque_payload_ms"] = best_time(by_toppra, args.repeats) * 1e3
