@@ -110,7 +110,8 @@ def main() -> int:
                                                / result["toppra_alone_joint_limits_ms"])
     result["topp_9_waypoints_torque_payload_cpu_ms"] = best_cpu_time(lambda: time_optimal(dyn, waypoints, limits),
                                                                      args.repeats) * 1e3
-    result["toppra_alone_joint_limits_cpu_ms"] = best_cpu_time(lambda: toppra_alone(robot, waypoints), args.repeats) * 1e3
+    result["toppra_alone_joint_limits_cpu_ms"] = best_cpu_time(lambda: toppra_alone(robot, waypoints),
+                                                               args.repeats) * 1e3
     result["topp_overhead_vs_toppra_alone_cpu"] = (result["topp_9_waypoints_torque_payload_cpu_ms"]
                                                    / result["toppra_alone_joint_limits_cpu_ms"])
     compiled, by_toppra = solvers(dyn, waypoints, limits)

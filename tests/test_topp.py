@@ -85,16 +85,16 @@ def test_compiled_topp_ra_agrees_with_toppra_and_keeps_every_limit_at_every_grid
         J, Js, Jss = path(s[points]), path(s[points], 1), path(s[points], 2)
         sd = np.sqrt(x[points])[:, None]
         J_dot, J_ddot = Js * sd, Js * u[:, None] + Jss * x[points][:, None]
-        assert np.all(np.abs(J_dot) <= bounds.speed * (1 + tol))
-        assert np.all(np.abs(J_ddot) <= bounds.accel * (1 + tol))
+        assert np.all(np.abs(J_dot) <= bounds.speed_rad_s * (1 + tol))
+        assert np.all(np.abs(J_ddot) <= bounds.accel_rad_s2 * (1 + tol))
         tau = rnea(model, data, J, J_dot, J_ddot)
-        assert np.all(np.abs(tau) <= bounds.torque * (1 + tol))
+        assert np.all(np.abs(tau) <= bounds.torque_Nm * (1 + tol))
         accel = np.linalg.norm(tcp_acceleration(model, data, J, J_dot, J_ddot), axis=1)
-        assert np.all(accel <= bounds.payload_limit * (1 + tol))
+        assert np.all(accel <= bounds.payload_accel_m_s2 * (1 + tol))
         if limits.tcp_speed is not None:
             speed = np.linalg.norm(tcp_acceleration(model, data, J, np.zeros_like(J), J_dot), axis=1)
-            assert np.all(speed <= bounds.tcp_speed * (1 + tol))
-    binding = max(np.max(accel) / bounds.payload_limit, np.max(np.abs(tau) / bounds.torque))
+            assert np.all(speed <= bounds.tcp_speed_m_s * (1 + tol))
+    binding = max(np.max(accel) / bounds.payload_accel_m_s2, np.max(np.abs(tau) / bounds.torque_Nm))
     assert binding > 0.99 or case == "joint and torque limits"  # the dynamic limits are reached somewhere
 
 
@@ -187,7 +187,7 @@ def test_a_straight_wrist_move_is_the_textbook_trapezoid(ic):
     path, knots = spline_path(np.vstack([start, goal]))
     bounds = path_bounds(dyn, limits)
     law, _ = optimal_law(CompiledModel.of(dyn), Buffers.new(), path, path_grid(knots, 1000), bounds)
-    v, a = bounds.speed[5], bounds.accel[5]
+    v, a = bounds.speed_rad_s[5], bounds.accel_rad_s2[5]
     assert 3.0 > v ** 2 / a  # it reaches full speed
     assert law.duration == pytest.approx(3.0 / v + v / a, rel=2e-3)
     assert law.duration >= (3.0 / v + v / a) * (1 - 1e-9)  # never faster than the continuous optimum
@@ -200,7 +200,7 @@ def test_a_path_the_motors_cannot_hold_is_infeasible_for_both_solvers(ic, grippe
     dyn = build_dynamics(ic, gripper, Payload(5.0, gripper.T_flange_tcp[:3, 3]), drives=weak)
     waypoints = _nine(ic)
     with pytest.raises(Infeasible, match=r"no motion along this path meets the limits \(TOPP-RA found the path "
-                                         r"infeasible at s = "):
+                                         r"infeasible at \d+\.\d % of the path\)"):
         time_optimal(dyn, waypoints)
     path, knots = spline_path(waypoints)
     with pytest.raises(Infeasible, match="toppra found the path infeasible"):

@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
 from scipy.interpolate import CubicSpline
 
 from armtwin.dynamics import DynamicsModel
@@ -26,6 +25,7 @@ from armtwin.jit import njit
 from armtwin.trajectory.topp_compiled import topp_ra
 from armtwin.trajectory.topp_constraints import GridTerms, PathBounds, grid_terms, loads, rows
 from armtwin.trajectory.trajectory import DEFAULT_RATE_HZ, Trajectory, times
+
 
 @dataclass(frozen=True)
 class Limits:
@@ -152,8 +152,9 @@ def optimal_law(arm: CompiledModel, buf: Buffers, path: CubicSpline, grid: np.nd
     K, x, u = np.empty((len(grid), 2)), np.empty(len(grid)), np.empty(len(grid) - 1)
     failed = topp_ra(grid, constraints.a, constraints.b, constraints.c, constraints.x_max, K, x, u)
     if failed >= 0:
+        where = 100.0 * (grid[failed] - grid[0]) / (grid[-1] - grid[0])
         raise Infeasible("no motion along this path meets the limits (TOPP-RA found the path infeasible at "
-                         f"s = {grid[failed]:.4g} of {grid[-1]:.4g})")
+                         f"{where:.1f} % of the path)")
     return TimeLaw.of(grid, np.sqrt(x), u), terms
 
 
@@ -247,11 +248,11 @@ def _slowdown_loads(arm, buf, path, law, bounds: PathBounds, tcp_limit: float | 
     fractions = np.array([0.5]) if isinstance(law, TimeLaw) else np.array([0.0, 0.5, 1.0 - 1e-9])
     t = (law.t[:-1, None] + np.diff(law.t)[:, None] * fractions).ravel()
     at = loads(arm, buf, *_samples(path, law, t))
-    k2 = _torque_slowdown2(at.tau_moving, at.G, bounds.torque)
-    if np.isfinite(bounds.payload_limit):
-        k2 = max(k2, float(np.max(np.linalg.norm(at.tcp_accel, axis=1))) / bounds.payload_limit)
+    k2 = _torque_slowdown2(at.tau_moving_Nm, at.G_Nm, bounds.torque_Nm)
+    if np.isfinite(bounds.payload_accel_m_s2):
+        k2 = max(k2, float(np.max(np.linalg.norm(at.tcp_accel_m_s2, axis=1))) / bounds.payload_accel_m_s2)
     if tcp_limit is not None:
-        k2 = max(k2, (float(np.max(np.linalg.norm(at.tcp_velocity, axis=1))) / tcp_limit) ** 2)
+        k2 = max(k2, (float(np.max(np.linalg.norm(at.tcp_velocity_m_s, axis=1))) / tcp_limit) ** 2)
     return float(np.sqrt(k2))
 
 
@@ -261,12 +262,12 @@ def _slowdown_at_grid(law: TimeLaw, terms: GridTerms, bounds: PathBounds, tcp_li
     speed |a_p|·ṡ."""
     x = law.s_dot ** 2
     sides = ((slice(None, -1), x[:-1]), (slice(1, None), x[1:]))
-    k2 = max(_torque_slowdown2(terms.tau_a[i] * law.u[:, None] + terms.tau_b[i] * xs[:, None], terms.G[i], bounds.torque)
-             for i, xs in sides)
-    if np.isfinite(bounds.payload_limit):
+    k2 = max(_torque_slowdown2(terms.tau_a[i] * law.u[:, None] + terms.tau_b[i] * xs[:, None], terms.G[i],
+                               bounds.torque_Nm) for i, xs in sides)
+    if np.isfinite(bounds.payload_accel_m_s2):
         for i, xs in sides:
             accel = np.linalg.norm(terms.p_a[i] * law.u[:, None] + terms.p_b[i] * xs[:, None], axis=1)
-            k2 = max(k2, float(np.max(accel)) / bounds.payload_limit)
+            k2 = max(k2, float(np.max(accel)) / bounds.payload_accel_m_s2)
     if tcp_limit is not None:
         k2 = max(k2, (float(np.max(np.linalg.norm(terms.p_a, axis=1) * law.s_dot)) / tcp_limit) ** 2)
     return float(np.sqrt(k2))

@@ -152,8 +152,8 @@ def controllable_sets(grid, a, b, c, x_max, K) -> int:
 @njit
 def forward_pass(grid, a, b, c, K, x, u) -> int:
     """Greedy forward pass from rest: the largest u_i at x_i that keeps x_(i+1) = x_i + 2Δ_i·u_i in K_(i+1)
-    (less X_BACKOFF), into u (N,) and x (N + 1,). Returns −1, or the stage at which no u is left (round-off only, once the
-    controllable sets exist)."""
+    (less X_BACKOFF), into u (N,) and x (N + 1,). Returns −1, or the stage at which no u is left (round-off
+    only, once the controllable sets exist)."""
     N = len(grid) - 1
     size = 2 + 2 * a.shape[1]
     A, B, C = np.empty(size), np.empty(size), np.empty(size)

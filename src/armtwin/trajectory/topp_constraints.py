@@ -26,17 +26,16 @@ X_MAX = 1e16
 
 
 class PathBounds(NamedTuple):
-    """The bounds along the path, margins applied: joint speeds (rad/s), accelerations (rad/s²), the motors'
-    rigid-body torque (N·m), the TCP speed (m/s, inf: none), and the charge's acceleration polygon: unit
-    directions at angles θ_k in the plane a_TCP can lie in at a grid point, d_k·a_TCP ≤ payload_side (m/s²).
-    No directions: no charge limit."""
+    """The bounds along the path, margins applied: joint speeds, accelerations, the motors' rigid-body torque,
+    the TCP speed (inf: none), the charge's acceleration (inf: none) and its polygon: unit directions at angles
+    θ_k in the plane a_TCP can lie in at a grid point, d_k·a_TCP ≤ payload_side_m_s2 (no directions: no limit)."""
 
-    speed: np.ndarray
-    accel: np.ndarray
-    torque: np.ndarray
-    tcp_speed: float
-    payload_limit: float
-    payload_side: float
+    speed_rad_s: np.ndarray
+    accel_rad_s2: np.ndarray
+    torque_Nm: np.ndarray
+    tcp_speed_m_s: float
+    payload_accel_m_s2: float
+    payload_side_m_s2: float
     side_cos: np.ndarray
     side_sin: np.ndarray
 
@@ -86,10 +85,10 @@ class Loads(NamedTuple):
     """At given states (J, J̇, J̈), (N, ·): gravity torques G and the moving part τ − G (N·m, pendant joints),
     the TCP's linear acceleration (m/s²) and velocity (m/s)."""
 
-    G: np.ndarray
-    tau_moving: np.ndarray
-    tcp_accel: np.ndarray
-    tcp_velocity: np.ndarray
+    G_Nm: np.ndarray
+    tau_moving_Nm: np.ndarray
+    tcp_accel_m_s2: np.ndarray
+    tcp_velocity_m_s: np.ndarray
 
 
 def grid_terms(arm: CompiledModel, buf: Buffers, J: np.ndarray, J_s: np.ndarray, J_ss: np.ndarray) -> GridTerms:
@@ -181,12 +180,12 @@ def _loads(arm, buf, J, J_dot, J_ddot, out):
         _serial(arm.D, J_ddot[n], a)
         kinematics(arm, q, buf)
         rnea(arm, buf, buf.zero, buf.zero, 1.0, tau)
-        _pendant(arm.D, tau, out.G[n])
+        _pendant(arm.D, tau, out.G_Nm[n])
         rnea(arm, buf, v, a, 0.0, tau)
-        _pendant(arm.D, tau, out.tau_moving[n])
+        _pendant(arm.D, tau, out.tau_moving_Nm[n])
         tcp_state(arm, buf, v, buf.jac, buf.dJv)
-        _linear(buf.jac, a, buf.dJv, out.tcp_accel[n])
-        _linear(buf.jac, v, zero3, out.tcp_velocity[n])
+        _linear(buf.jac, a, buf.dJv, out.tcp_accel_m_s2[n])
+        _linear(buf.jac, v, zero3, out.tcp_velocity_m_s[n])
 
 
 @njit
@@ -222,15 +221,15 @@ def _rows(bounds, J_s, J_ss, terms, out):
             for sign in range(2):
                 s = 1.0 - 2.0 * sign
                 r = 2 * k + sign
-                out.a[n, r], out.b[n, r], out.c[n, r] = s * J_s[n, k], s * J_ss[n, k], bounds.accel[k]
+                out.a[n, r], out.b[n, r], out.c[n, r] = s * J_s[n, k], s * J_ss[n, k], bounds.accel_rad_s2[k]
                 out.a[n, 12 + r], out.b[n, 12 + r] = s * terms.tau_a[n, k], s * terms.tau_b[n, k]
-                out.c[n, 12 + r] = bounds.torque[k] - s * terms.G[n, k]
+                out.c[n, 12 + r] = bounds.torque_Nm[k] - s * terms.G[n, k]
             if J_s[n, k] != 0.0:
-                x_max = min(x_max, (bounds.speed[k] / J_s[n, k]) ** 2)
+                x_max = min(x_max, (bounds.speed_rad_s[k] / J_s[n, k]) ** 2)
         p_a, p_b = terms.p_a[n], terms.p_b[n]
         tcp = math.sqrt(p_a[0] ** 2 + p_a[1] ** 2 + p_a[2] ** 2)
         if tcp > 1e-12:
-            x_max = min(x_max, (bounds.tcp_speed / tcp) ** 2)
+            x_max = min(x_max, (bounds.tcp_speed_m_s / tcp) ** 2)
         out.x_max[n] = x_max
         if len(bounds.side_cos) == 0:
             continue
@@ -243,4 +242,4 @@ def _rows(bounds, J_s, J_ss, terms, out):
             cos, sin = bounds.side_cos[k], bounds.side_sin[k]
             out.a[n, 24 + k] = cos * a1 + sin * a2
             out.b[n, 24 + k] = cos * b1 + sin * b2
-            out.c[n, 24 + k] = bounds.payload_side
+            out.c[n, 24 + k] = bounds.payload_side_m_s2

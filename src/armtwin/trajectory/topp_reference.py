@@ -26,13 +26,14 @@ def toppra_law(dyn: DynamicsModel, knots: np.ndarray, waypoints: np.ndarray, gri
     the bounds (the same rows topp_constraints builds, from pinocchio)."""
     path = toppra.SplineInterpolator(knots, waypoints)
     data = dyn.create_data()
-    constraints = [toppra.constraint.JointVelocityConstraint(np.stack([-bounds.speed, bounds.speed], axis=1)),
-                   toppra.constraint.JointAccelerationConstraint(np.stack([-bounds.accel, bounds.accel], axis=1)),
-                   TorqueConstraint(dyn, bounds.torque, data)]
-    if np.isfinite(bounds.payload_limit):
+    v, a = bounds.speed_rad_s, bounds.accel_rad_s2
+    constraints = [toppra.constraint.JointVelocityConstraint(np.stack([-v, v], axis=1)),
+                   toppra.constraint.JointAccelerationConstraint(np.stack([-a, a], axis=1)),
+                   TorqueConstraint(dyn, bounds.torque_Nm, data)]
+    if np.isfinite(bounds.payload_accel_m_s2):
         constraints.extend(PayloadAcceleration(dyn, bounds, data).constraints())
-    if np.isfinite(bounds.tcp_speed):
-        constraints.append(TcpSpeedConstraint(dyn, bounds.tcp_speed, data))
+    if np.isfinite(bounds.tcp_speed_m_s):
+        constraints.append(TcpSpeedConstraint(dyn, bounds.tcp_speed_m_s, data))
     u, s_dot, _ = toppra.algorithm.TOPPRA(constraints, path, gridpoints=grid).compute_parameterization(0.0, 0.0)[:3]
     if u is None or s_dot is None or not np.all(np.isfinite(s_dot)):
         raise Infeasible("no motion along this path meets the limits (toppra found the path infeasible)")
@@ -71,7 +72,7 @@ class PayloadAcceleration:
     def __init__(self, dyn: DynamicsModel, bounds: PathBounds, data):
         self.dyn, self.data = dyn, data
         self.cos, self.sin = bounds.side_cos, bounds.side_sin
-        self.bound = bounds.payload_side
+        self.bound = bounds.payload_side_m_s2
         self._rows_at: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def constraints(self) -> list["PayloadSides"]:
