@@ -52,7 +52,7 @@ def kinematics_series(model, max_poses: int, repeats: int) -> dict:
 
     for n in sizes:
         reps = repeats if n < 100_000 else max(2, repeats // 2)  # >= 2: the best excludes first-touch faults
-        out, T_out = np.empty((n, 8, 6)), np.empty((n, 4, 4))
+        out, T_out = (np.empty((n, 8, 6)), np.empty((n, 8))), np.empty((n, 4, 4))
         series["ik"].append(best_time(lambda: ik_branches(model, T[:n], out=out), reps))
         series["fk"].append(best_time(lambda: faceplate(model, J[:n], out=T_out), reps))
         if robot is not None and n <= PEER_MAX_POSES:

@@ -48,13 +48,13 @@ def main() -> int:
     fk_out = np.empty_like(T)
     fk_s = best_time(lambda: faceplate(model, J, out=fk_out), args.repeats)
     fk_alloc_s = best_time(lambda: fk(model, J), args.repeats)
-    out = ik_branches(model, T)[0]
+    out = ik_branches(model, T)
     batch_s = best_time(lambda: ik_branches(model, T, out=out), args.repeats)
 
     # The same work on 4096 poses, which stay in cache and finish within one scheduler slice: on a machine
     # shared with other work this is the least disturbed figure.
     small, small_T = J[:4096], T[:4096]
-    small_T_out, small_out = np.empty_like(small_T), np.empty((len(small), 8, 6))
+    small_T_out, small_out = np.empty_like(small_T), (np.empty((len(small), 8, 6)), np.empty((len(small), 8)))
     fk_cache_s = best_time(lambda: faceplate(model, small, out=small_T_out), 20 * args.repeats)
     batch_cache_s = best_time(lambda: ik_branches(model, small_T, out=small_out), 20 * args.repeats)
 
@@ -75,7 +75,7 @@ def main() -> int:
         "batch_ns_per_pose_in_cache": batch_cache_s / len(small) * 1e9,
         "fk_batch_ns_per_pose_in_cache": fk_cache_s / len(small) * 1e9,
     }
-    result.update(_peer(model, J, T, out, single_poses, args))
+    result.update(_peer(model, J, T, out[0], single_poses, args))
     if "peer_batch_ns_per_pose" in result:
         result["batch_speedup_vs_peer"] = result["peer_batch_ns_per_pose"] / result["batch_ns_per_pose"]
         result["single_speedup_vs_peer"] = result["peer_single_us"] / result["single_us"]

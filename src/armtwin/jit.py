@@ -19,6 +19,8 @@ COMPILE_ESTIMATE_S = {"armtwin.kinematics": 10, "armtwin.dynamics": 60, "armtwin
 #: The decorator of every armtwin kernel: machine code cached on disk, the GIL released, and numpy's error
 #: model (x / 0 is inf, not ZeroDivisionError: the check would keep loops from being vectorised).
 njit = numba.njit(cache=True, nogil=True, error_model="numpy")
+#: The same for a kernel whose `numba.prange` loops run on numba's threads (numba.get_num_threads()).
+njit_parallel = numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 
 
 class CompileNotice(event.Listener):

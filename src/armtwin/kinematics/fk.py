@@ -42,11 +42,20 @@ def faceplate(model: RobotModel, J: np.ndarray, out: np.ndarray | None = None) -
     """
     J = as_kernel_array(J)
     T = np.empty((J.shape[0], 4, 4)) if out is None else out
-    if T.shape != (J.shape[0], 4, 4) or T.dtype != float or not T.flags.c_contiguous:
+    if T.shape != (J.shape[0], 4, 4) or T.dtype != float or not (T.flags.c_contiguous and T.flags.aligned):
         raise InputError(f"out must be a C-contiguous float array shaped ({J.shape[0]}, 4, 4), got {T.shape}")
-    if not kernels.tcp_poses(Constants.of(model).array, J, _NO_TOOL, False, False, T):
+    if not tcp_poses(Constants.of(model).array, J, _NO_TOOL, False, False, T):
         raise InputError("joints contain NaN or infinity")
     return T
+
+
+def tcp_poses(const, J, T_tcp, with_tool, mounted, T) -> bool:
+    """The batch FK kernel for N poses: on every numba thread for a large batch, streamed to memory when T
+    outgrows the caches (kernels.tcp_poses_range). False when a joint is not finite."""
+    n, threads = J.shape[0], kernels.threads_for(J.shape[0])
+    if threads > 1:
+        return kernels.tcp_poses_parallel(const, J, T_tcp, with_tool, mounted, T, kernels.stream_for(T), threads)
+    return kernels.tcp_poses_range(const, J, T_tcp, with_tool, mounted, T, 0, n, kernels.stream_for(T))
 
 
 def fk(model: RobotModel, J, tool: Tool | None = None, T_tool: np.ndarray | None = None) -> np.ndarray:
@@ -65,7 +74,7 @@ def fk(model: RobotModel, J, tool: Tool | None = None, T_tool: np.ndarray | None
         finite = kernels.tcp_pose(const, J, T_tcp, with_tool, model.mounted, T)
     else:
         T = np.empty((J.shape[0], 4, 4))
-        finite = kernels.tcp_poses(const, J, T_tcp, with_tool, model.mounted, T)
+        finite = tcp_poses(const, J, T_tcp, with_tool, model.mounted, T)
     if not finite:
         raise InputError("joints contain NaN or infinity")
     return T

@@ -123,8 +123,9 @@ def faceplate_target(model: RobotModel, T, tool: Tool | None = None, T_tool=None
 def ik_branches(model: RobotModel, T_face, ref=None, out=None) -> tuple[np.ndarray, np.ndarray]:
     """All eight raw branches of N faceplate poses (N, 4, 4) in WORLD: joints (N, 8, 6) in (−π, π] and
     the out-of-reach distance (N, 8) in m (0 for a reachable branch). `ref` (N, 6) or (6,) gives J1 and J4
-    at the shoulder and wrist singularities (default 0). `out`, the joints array of an earlier call with
-    the same N, is reused instead of allocating a new one. One pose (4, 4) returns (8, 6) and (8,)."""
+    at the shoulder and wrist singularities (default 0). `out`, the (joints, reach) of an earlier call with
+    the same N, is written instead of new arrays (at 10⁶ poses, new arrays cost more in page faults than the
+    solve). A large batch runs on every numba thread. One pose (4, 4) returns (8, 6) and (8,)."""
     T_face = as_kernel_array(T_face)
     const = Constants.of(model).array
     if T_face.shape == (4, 4):
@@ -137,11 +138,23 @@ def ik_branches(model: RobotModel, T_face, ref=None, out=None) -> tuple[np.ndarr
     ref = _ZERO_REF if ref is None else as_kernel_array(np.reshape(ref, (-1, 6)))
     if ref.shape[0] not in (1, n):
         raise InputError(f"ref must be shaped (6,) or ({n}, 6), got {ref.shape}")
-    joints = np.empty((n, 8, 6)) if out is None else out
-    if joints.shape != (n, 8, 6) or joints.dtype != float or not joints.flags.c_contiguous:
-        raise InputError(f"out must be the (N, 8, 6) joints of an earlier call with N = {n}")
-    reach = np.empty((n, 8))
-    kernels.ik_branches_batch(const, T_face, ref, joints, reach)
+    joints, reach = (np.empty((n, 8, 6)), np.empty((n, 8))) if out is None else _branch_outputs(out, n)
+    threads = kernels.threads_for(n)
+    if threads > 1:
+        kernels.ik_branches_parallel(const, T_face, ref, joints, reach, kernels.stream_for(joints), threads)
+    else:
+        kernels.ik_branches_range(const, T_face, ref, joints, reach, 0, n, kernels.stream_for(joints))
+    return joints, reach
+
+
+def _branch_outputs(out, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """`out` checked as the (joints (N, 8, 6), reach (N, 8)) of an earlier ik_branches call."""
+    joints, reach = out if isinstance(out, tuple) and len(out) == 2 else (None, None)
+    for array, shape in ((joints, (n, 8, 6)), (reach, (n, 8))):
+        if not (isinstance(array, np.ndarray) and array.shape == shape and array.dtype == float
+                and array.flags.c_contiguous and array.flags.aligned and array.flags.writeable):
+            raise InputError(f"out must be the (joints, reach) of an earlier call with N = {n}: C-contiguous "
+                             f"float arrays shaped ({n}, 8, 6) and ({n}, 8)")
     return joints, reach
 
 

@@ -4,6 +4,11 @@ These are the algorithms of fk.py and ik.py (their docstrings give the geometry)
 as numba kernels; batch kernels loop over poses. A model enters as one float array (`Constants.of`), so that a
 call unboxes few arguments: a numba call costs about 0.15 µs an argument, and an array it allocates and
 returns about 1 µs, so outputs are allocated by the caller.
+
+Each batch kernel has a serial form over a range of poses (`*_range`), which small batches call directly, and a
+parallel form that splits the batch into one range per numba thread (`*_parallel`); both write each block of
+poses to the output in one pass, through a buffer and streaming stores when the output outgrows the caches
+(streaming.py).
 """
 
 from __future__ import annotations
@@ -14,9 +19,10 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from armtwin.jit import njit
+from armtwin.jit import njit, njit_parallel
 from armtwin.kinematics.config import BOUNDARY_EPS, ELBOW_EPS
 from armtwin.kinematics.elementary import atan2, inline, root, sin_cos
+from armtwin.kinematics.streaming import STREAM_MIN_BYTES, store_fence, stream_out
 from armtwin.model.robot import RobotModel
 from armtwin.spatial import inverse
 
@@ -45,6 +51,9 @@ DISTINCT_TOL = 1e-7
 #: Joint values within this (rad) of a limit are inside it.
 LIMIT_TOL = 1e-9
 TWO_PI = 2.0 * math.pi
+
+#: Batches of at least this many poses run on every numba thread: waking the threads costs some 10-50 µs.
+PARALLEL_MIN_POSES = 16384
 
 #: Pieces copied into the kernels that call them (numba inlines them in its own IR), so that the compiler
 #: sees one loop body it can vectorise.
@@ -78,6 +87,17 @@ class Constants(NamedTuple):
 
 
 _CONSTANTS: dict[int, tuple[RobotModel, Constants]] = {}
+
+
+def threads_for(poses: int) -> int:
+    """How many numba threads a batch of `poses` runs on: numba.get_num_threads() for a large batch, else 1.
+    (A kernel that asks numba itself could not be cached.)"""
+    return numba.get_num_threads() if poses >= PARALLEL_MIN_POSES else 1
+
+
+def stream_for(out: np.ndarray) -> bool:
+    """Whether an output array is large enough to be written with streaming stores (streaming.py)."""
+    return out.nbytes >= STREAM_MIN_BYTES
 
 
 def as_kernel_array(a) -> np.ndarray:
@@ -137,15 +157,15 @@ def transform_at(const, start):
 
 
 @inline
-def place_into(P, T, T_tcp, with_tool, mounted, mount):
+def place_into(P, T, T_tcp, with_tool, mounted, mount, scratch):
     """T = mount · P · T_tcp for a faceplate pose P (12 numbers, see faceplate_pose), the tool and the
-    mount only where asked."""
-    F = np.empty((4, 4)) if with_tool or mounted else T
+    mount only where asked; scratch (2, 4, 4) holds the intermediate frames."""
+    F = scratch[0] if with_tool or mounted else T
     for r in range(3):
         F[r, 0], F[r, 1], F[r, 2], F[r, 3] = P[3 * r], P[3 * r + 1], P[3 * r + 2], P[9 + r]
     F[3, 0], F[3, 1], F[3, 2], F[3, 3] = 0.0, 0.0, 0.0, 1.0
     if with_tool and mounted:
-        G = np.empty((4, 4))
+        G = scratch[1]
         compose_into(F, T_tcp, G)
         compose_into(mount, G, T)
     elif with_tool:
@@ -183,36 +203,53 @@ def faceplate_block(const, w):
 
 
 @njit
-def tcp_poses(const, J, T_tcp, with_tool, mounted, T):
-    """T[i] = mount · faceplate(J[i]) · T_tcp for joints J (N, 6), the tool and mount only where asked.
-    Returns False when a joint is not finite."""
-    n = J.shape[0]
-    for i in range(n):
-        for j in range(6):
-            if not math.isfinite(J[i, j]):
-                return False
+def tcp_poses_range(const, J, T_tcp, with_tool, mounted, T, lo, hi, stream):
+    """T[i] = mount · faceplate(J[i]) · T_tcp for the poses lo <= i < hi of joints J (N, 6), into T (N, 4, 4),
+    the tool and mount only where asked, with streaming stores when `stream`. Returns False when a joint is
+    not finite."""
     mount = transform_at(const, MOUNT)
     w = np.zeros(F_ROWS * BLOCK)
-    P = np.empty(12)
-    for lo in range(0, n, BLOCK):
-        width = min(BLOCK, n - lo)
+    P, scratch = np.empty(12), np.empty((2, 4, 4))
+    buffer = np.empty((BLOCK, 4, 4))
+    flat, flat_buffer = T.reshape(-1), buffer.reshape(-1)
+    check = 0.0  # x · 0 is NaN for a NaN or an infinite x: the sum stays 0 while every joint is finite
+    for start in range(lo, hi, BLOCK):
+        width = min(BLOCK, hi - start)
         for i in range(width):
             for j in range(6):
-                w[j * BLOCK + i] = J[lo + i, j]
+                w[j * BLOCK + i] = J[start + i, j]
+                check += J[start + i, j] * 0.0
         faceplate_block(const, w)
+        poses = buffer if stream else T[start:start + width]
         for i in range(width):
             if with_tool or mounted:
                 for r in range(12):
                     P[r] = w[(F_POSE + r) * BLOCK + i]
-                place_into(P, T[lo + i], T_tcp, with_tool, mounted, mount)
+                place_into(P, poses[i], T_tcp, with_tool, mounted, mount, scratch)
                 continue
             for r in range(3):
-                T[lo + i, r, 0] = w[(F_POSE + 3 * r) * BLOCK + i]
-                T[lo + i, r, 1] = w[(F_POSE + 3 * r + 1) * BLOCK + i]
-                T[lo + i, r, 2] = w[(F_POSE + 3 * r + 2) * BLOCK + i]
-                T[lo + i, r, 3] = w[(F_POSE + 9 + r) * BLOCK + i]
-            T[lo + i, 3, 0], T[lo + i, 3, 1], T[lo + i, 3, 2], T[lo + i, 3, 3] = 0.0, 0.0, 0.0, 1.0
-    return True
+                poses[i, r, 0] = w[(F_POSE + 3 * r) * BLOCK + i]
+                poses[i, r, 1] = w[(F_POSE + 3 * r + 1) * BLOCK + i]
+                poses[i, r, 2] = w[(F_POSE + 3 * r + 2) * BLOCK + i]
+                poses[i, r, 3] = w[(F_POSE + 9 + r) * BLOCK + i]
+            poses[i, 3, 0], poses[i, 3, 1], poses[i, 3, 2], poses[i, 3, 3] = 0.0, 0.0, 0.0, 1.0
+        if stream:
+            stream_out(flat, 16 * start, flat_buffer, 16 * width)
+    if stream:
+        store_fence()
+    return check == 0.0
+
+
+@njit_parallel
+def tcp_poses_parallel(const, J, T_tcp, with_tool, mounted, T, stream, threads):
+    """tcp_poses_range over all N poses, one range of whole blocks for each of `threads` numba threads."""
+    n = J.shape[0]
+    per = BLOCK * -(-n // (BLOCK * threads))
+    finite = np.ones(threads, dtype=np.bool_)
+    for t in numba.prange(threads):
+        finite[t] = tcp_poses_range(const, J, T_tcp, with_tool, mounted, T, min(n, t * per), min(n, (t + 1) * per),
+                                    stream)
+    return finite.all()
 
 
 @njit
@@ -222,7 +259,7 @@ def tcp_pose(const, J, T_tcp, with_tool, mounted, T):
         if not math.isfinite(J[j]):
             return False
     P = faceplate_pose(const[A1], const[C2], const[A2], const[C3], const[C4], J[0], J[1], J[2], J[3], J[4], J[5])
-    place_into(P, T, T_tcp, with_tool, mounted, transform_at(const, MOUNT))
+    place_into(P, T, T_tcp, with_tool, mounted, transform_at(const, MOUNT), np.empty((2, 4, 4)))
     return True
 
 
@@ -361,26 +398,44 @@ def ik_branches_block(const, w):
 
 
 @njit
-def ik_branches_batch(const, T, ref, joints, reach):
-    """branches_into for N faceplate poses T (N, 4, 4) with references ref (N, 6) or (1, 6), into joints
-    (N, 8, 6) and the per-slot out-of-reach distance reach (N, 8)."""
+def ik_branches_range(const, T, ref, joints, reach, lo, hi, stream):
+    """branches_into for the poses lo <= i < hi of faceplate poses T (N, 4, 4) with references ref (N, 6) or
+    (1, 6), into joints (N, 8, 6) and the per-slot out-of-reach distance reach (N, 8), with streaming stores
+    when `stream`."""
     w = np.zeros(W_ROWS * BLOCK)
+    buffer_joints, buffer_reach = np.empty(BLOCK * 48), np.empty(BLOCK * 8)
+    flat_joints, flat_reach = joints.reshape(-1), reach.reshape(-1)
     shared = ref.shape[0] == 1
-    n = T.shape[0]
-    for lo in range(0, n, BLOCK):
-        width = min(BLOCK, n - lo)
+    for start in range(lo, hi, BLOCK):
+        width = min(BLOCK, hi - start)
         for i in range(width):
             for c in range(4):
                 for r in range(3):
-                    w[(3 * c + r) * BLOCK + i] = T[lo + i, r, c]
-            row = 0 if shared else lo + i
+                    w[(3 * c + r) * BLOCK + i] = T[start + i, r, c]
+            row = 0 if shared else start + i
             w[W_REF1 * BLOCK + i], w[W_REF4 * BLOCK + i] = ref[row, 0], ref[row, 3]
         ik_branches_block(const, w)
+        block_joints = buffer_joints if stream else flat_joints[48 * start:48 * (start + width)]
+        block_reach = buffer_reach if stream else flat_reach[8 * start:8 * (start + width)]
         for i in range(width):
             for k in range(8):
                 for j in range(6):
-                    joints[lo + i, k, j] = w[(W_JOINTS + 6 * k + j) * BLOCK + i]
-                reach[lo + i, k] = w[(W_REACH + ((k >> 1) & 1)) * BLOCK + i]
+                    block_joints[48 * i + 6 * k + j] = w[(W_JOINTS + 6 * k + j) * BLOCK + i]
+                block_reach[8 * i + k] = w[(W_REACH + ((k >> 1) & 1)) * BLOCK + i]
+        if stream:
+            stream_out(flat_joints, 48 * start, buffer_joints, 48 * width)
+            stream_out(flat_reach, 8 * start, buffer_reach, 8 * width)
+    if stream:
+        store_fence()
+
+
+@njit_parallel
+def ik_branches_parallel(const, T, ref, joints, reach, stream, threads):
+    """ik_branches_range over all N poses, one range of whole blocks for each of `threads` numba threads."""
+    n = T.shape[0]
+    per = BLOCK * -(-n // (BLOCK * threads))
+    for t in numba.prange(threads):
+        ik_branches_range(const, T, ref, joints, reach, min(n, t * per), min(n, (t + 1) * per), stream)
 
 
 @njit
