@@ -95,3 +95,22 @@ def test_out_buffers_are_checked(ic, rng):
         ik_branches(ic, T, out=(np.empty((10, 8, 6)), np.empty((8, 10)).T))
     with pytest.raises(InputError, match="out must be"):
         faceplate(ic, np.zeros((10, 6)), out=np.empty((10, 4, 3)))
+
+
+def test_single_fk_without_a_tool_composes_the_mount(ic, rng):
+    import dataclasses
+
+    from armtwin.spatial import rot_z, transform
+
+    mounted = dataclasses.replace(ic, T_mount=transform(rot_z(0.3), [0.5, -0.2, 0.8]))
+    J = random_joints(ic, 20, rng)
+    frozen = J[3].copy()
+    frozen.setflags(write=False)  # as the model's named poses are
+    for model in (ic, mounted, ic):
+        batch = fk(model, J)
+        assert np.abs(np.stack([fk(model, j) for j in J]) - batch).max() < 1e-15
+        assert np.abs(fk(model, frozen) - batch[3]).max() < 1e-15
+    with pytest.raises(InputError, match="NaN"):
+        fk(ic, [0.0, np.nan, 0.0, 0.0, 0.0, 0.0])
+    with pytest.raises(InputError, match=r"\(6,\) or \(N, 6\)"):
+        fk(ic, np.zeros(5))

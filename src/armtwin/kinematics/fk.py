@@ -64,11 +64,16 @@ def fk(model: RobotModel, J, tool: Tool | None = None, T_tool: np.ndarray | None
     `tool` is one of the model's tools; `T_tool` an explicit TCP-in-faceplate transform (e.g. from UTOOL).
     """
     J = as_kernel_array(J)
+    with_tool = tool is not None or T_tool is not None
+    const = Constants.of(model).array
+    if J.shape == (6,) and not with_tool:
+        T = np.empty((4, 4))
+        if kernels.faceplate_one(const, J, model.mounted, T):
+            return T
+        raise InputError("joints contain NaN or infinity")
     if J.shape != (6,) and (J.ndim != 2 or J.shape[1] != 6):
         raise InputError(f"joints must be shaped (6,) or (N, 6), got {J.shape}")
-    with_tool = tool is not None or T_tool is not None
     T_tcp = tool_transform(tool, T_tool) if with_tool else _NO_TOOL
-    const = Constants.of(model).array
     if J.ndim == 1:
         T = np.empty((4, 4))
         finite = kernels.tcp_pose(const, J, T_tcp, with_tool, model.mounted, T)

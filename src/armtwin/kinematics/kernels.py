@@ -68,9 +68,14 @@ class Constants(NamedTuple):
 
     @classmethod
     def of(cls, model: RobotModel) -> "Constants":
-        """The constants of `model`, built once per model object."""
+        """The constants of `model`, built once per model object (the last one asked for is at hand: single
+        FK and IK calls ask for them every time)."""
+        last = _LAST
+        if last[0] is model:
+            return last[1]
         entry = _CONSTANTS.get(id(model))
         if entry is not None and entry[0] is model:
+            _remember(entry)
             return entry[1]
         g, limits = model.geometry, model.limits
         coupled = [np.concatenate([c.coefficients, [c.lower, c.upper]]) for c in limits.coupled]
@@ -83,10 +88,18 @@ class Constants(NamedTuple):
         array.flags.writeable = False
         constants = cls(array, 8 * len(offsets))
         _CONSTANTS[id(model)] = (model, constants)
+        _remember(_CONSTANTS[id(model)])
         return constants
 
 
 _CONSTANTS: dict[int, tuple[RobotModel, Constants]] = {}
+_LAST: tuple = (None, None)
+
+
+def _remember(entry: tuple) -> None:
+    """Keep `entry` (model, constants) as the last one asked for (one tuple, replaced whole: thread-safe)."""
+    global _LAST
+    _LAST = entry
 
 
 def threads_for(poses: int) -> int:
@@ -104,7 +117,8 @@ def as_kernel_array(a) -> np.ndarray:
     """`a` as a C-contiguous, writeable float array: the one kind of array the kernels are compiled for (a
     read-only or strided argument would make numba compile, and cache, another specialisation)."""
     a = np.asarray(a, dtype=float)
-    return a if a.flags.c_contiguous and a.flags.writeable else np.array(a, dtype=float, order="C")
+    flags = a.flags
+    return a if flags.c_contiguous and flags.writeable else np.array(a, dtype=float, order="C")
 
 
 @expand
@@ -250,6 +264,18 @@ def tcp_poses_parallel(const, J, T_tcp, with_tool, mounted, T, stream, threads):
         finite[t] = tcp_poses_range(const, J, T_tcp, with_tool, mounted, T, min(n, t * per), min(n, (t + 1) * per),
                                     stream)
     return finite.all()
+
+
+@njit
+def faceplate_one(const, J, mounted, T):
+    """mount · faceplate(J) for one joint vector J (6,) into T (4, 4): tcp_pose without a tool, two arguments
+    fewer to unbox (fk() is mostly call overhead)."""
+    for j in range(6):
+        if not math.isfinite(J[j]):
+            return False
+    P = faceplate_pose(const[A1], const[C2], const[A2], const[C3], const[C4], J[0], J[1], J[2], J[3], J[4], J[5])
+    place_into(P, T, T, False, mounted, transform_at(const, MOUNT), np.empty((2, 4, 4)))
+    return True
 
 
 @njit
