@@ -20,7 +20,7 @@ from common import best_time, print_table
 
 from armtwin import load_robot
 from armtwin.dynamics import Payload, build_dynamics
-from armtwin.kinematics import faceplate, fk, ik_branches
+from armtwin.kinematics import faceplate, fk, ik_branches, kernels
 from armtwin.trajectory import Limits, time_optimal
 
 HERE = Path(__file__).resolve().parent
@@ -35,12 +35,14 @@ def slope(sizes, seconds) -> float:
 
 
 def kinematics_series(model, max_poses: int, repeats: int) -> dict:
-    """Seconds per call of batch IK (all eight branches) and FK, ours and the peer's, against the pose count."""
+    """Seconds per call of batch IK (all eight branches) and FK, ours and the peer's, against the pose count, and
+    the numba threads ours ran on at each count."""
     sizes = [10 ** k for k in range(int(np.log10(max_poses)) + 1)]
     rng = np.random.default_rng(0)
     J = rng.uniform(model.limits.lower, model.limits.upper, size=(sizes[-1], 6))
     T = fk(model, J)
-    series = {"poses": sizes, "ik": [], "fk": [], "peer_ik": [], "peer_fk": []}
+    series = {"poses": sizes, "threads": [kernels.threads_for(n) for n in sizes], "ik": [], "fk": [], "peer_ik": [],
+              "peer_fk": []}
     try:
         from ik import peer_robot
         from scipy.spatial.transform import RigidTransform

@@ -3,22 +3,83 @@
 Run: make bench (installs the peer in .venv-bench), or python benchmarks/ik.py [--json] [--poses N].
 Each figure is the best of several repeats (the least disturbed by other work on the machine). The first
 run compiles armtwin's kernels (cached on disk); taking the best repeat keeps that out of the figures.
+Batches of kernels.PARALLEL_MIN_POSES and more run on numba's threads (`threads` in the JSON); the
+`*_one_thread` figures time the same calls on one thread (numba.set_num_threads(1)), the cost per core.
+`*_before` times the batch kernels of git revision --before (one thread, a fresh reach array each call, as
+ik_branches did then) in the same run.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
+import subprocess
 import sys
+import tempfile
+import time
+from pathlib import Path
 
+import numba
 import numpy as np
 
 from common import best_time, print_table
 
 from armtwin import load_robot
 from armtwin.conventions import pendant_to_serial, serial_to_pendant
-from armtwin.kinematics import faceplate, fk, ik, ik_branches
+from armtwin.kinematics import faceplate, fk, ik, ik_branches, kernels
 
+ROOT = Path(__file__).resolve().parents[1]
+CPU = {}  # name -> the smallest process CPU time (s) of a timed call, all threads together
+
+
+def best_time_cpu(name: str, fn, repeats: int) -> float:
+    """best_time, and the smallest process CPU time of the same calls into CPU[name]. On a shared machine a
+    call that takes tens of milliseconds is preempted, which wall time counts and CPU time does not."""
+    wall = cpu = np.inf
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        wall, cpu = min(wall, time.perf_counter() - t0), min(cpu, time.process_time() - c0)
+    CPU[name] = cpu
+    return wall
+#: The revision before the batch kernels were split into ranges, run in parallel and streamed.
+BEFORE = "eddfb78"
+
+
+def kernels_before(rev: str):
+    """kinematics/kernels.py as of git revision `rev`, loaded as a module of its own (compiled afresh each
+    run, outside the timing), or None when git cannot show it."""
+    shown = subprocess.run(["git", "show", f"{rev}:src/armtwin/kinematics/kernels.py"], cwd=ROOT,
+                           capture_output=True, text=True)
+    if shown.returncode != 0:
+        return None
+    directory = Path(tempfile.gettempdir()) / f"armtwin-kinematics-{rev}"
+    directory.mkdir(exist_ok=True)
+    path = directory / "kernels_before.py"
+    source = shown.stdout.replace("from armtwin.jit import njit\n",
+                                  "import numba\nnjit = numba.njit(nogil=True, error_model='numpy')\n")
+    if not path.exists() or path.read_text() != source:
+        path.write_text(source)
+    spec = importlib.util.spec_from_file_location("kernels_before", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def before(model, J, T, args) -> dict:
+    """The batch IK and FK of revision --before on the same poses, and the speed-ups against them."""
+    old = kernels_before(args.before)
+    if old is None:
+        return {"before": f"git cannot show {args.before}"}
+    const, ref, eye = old.Constants.of(model).array, np.zeros((1, 6)), np.eye(4)
+    joints, T_out = np.empty((len(T), 8, 6)), np.empty_like(T)
+    batch_s = best_time_cpu("batch_ns_per_pose_before",
+                            lambda: old.ik_branches_batch(const, T, ref, joints, np.empty((len(T), 8))), args.repeats)
+    fk_s = best_time_cpu("fk_batch_ns_per_pose_before", lambda: old.tcp_poses(const, J, eye, False, False, T_out),
+                         args.repeats)
+    return {"before": args.before, "batch_ns_per_pose_before": batch_s / len(T) * 1e9,
+            "fk_batch_ns_per_pose_before": fk_s / len(T) * 1e9}
 
 
 def peer_robot(model):
@@ -39,6 +100,7 @@ def main() -> int:
     parser.add_argument("--json", action="store_true", help="print one JSON line")
     parser.add_argument("--poses", type=int, default=1_000_000)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--before", default=BEFORE, help="git revision of the batch kernels to compare with")
     args = parser.parse_args()
     model = load_robot()
     rng = np.random.default_rng(0)
@@ -46,10 +108,15 @@ def main() -> int:
     T = fk(model, J)
 
     fk_out = np.empty_like(T)
-    fk_s = best_time(lambda: faceplate(model, J, out=fk_out), args.repeats)
+    fk_s = best_time_cpu("fk_batch_ns_per_pose", lambda: faceplate(model, J, out=fk_out), args.repeats)
     fk_alloc_s = best_time(lambda: fk(model, J), args.repeats)
     out = ik_branches(model, T)
-    batch_s = best_time(lambda: ik_branches(model, T, out=out), args.repeats)
+    batch_s = best_time_cpu("batch_ns_per_pose", lambda: ik_branches(model, T, out=out), args.repeats)
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    fk_one_s = best_time_cpu("fk_batch_ns_per_pose_one_thread", lambda: faceplate(model, J, out=fk_out), args.repeats)
+    batch_one_s = best_time_cpu("batch_ns_per_pose_one_thread", lambda: ik_branches(model, T, out=out), args.repeats)
+    numba.set_num_threads(threads)
 
     # The same work on 4096 poses, which stay in cache and finish within one scheduler slice: on a machine
     # shared with other work this is the least disturbed figure.
@@ -74,7 +141,18 @@ def main() -> int:
         "fk_single_us": fk_single_s * 1e6,
         "batch_ns_per_pose_in_cache": batch_cache_s / len(small) * 1e9,
         "fk_batch_ns_per_pose_in_cache": fk_cache_s / len(small) * 1e9,
+        "threads": kernels.threads_for(args.poses),
+        "threading_layer": numba.threading_layer() if kernels.threads_for(args.poses) > 1 else "serial",
+        "batch_ns_per_pose_one_thread": batch_one_s / args.poses * 1e9,
+        "fk_batch_ns_per_pose_one_thread": fk_one_s / args.poses * 1e9,
+        "streamed": kernels.stream_for(out[0]),
     }
+    result.update(before(model, J, T, args))
+    # CPU time per pose, all threads together: with `threads` threads, the cost per core is it over `threads`.
+    result.update({f"{name}_cpu": seconds / args.poses * 1e9 for name, seconds in CPU.items()})
+    if "batch_ns_per_pose_before" in result:
+        result["batch_speedup_vs_before"] = result["batch_ns_per_pose_before"] / result["batch_ns_per_pose"]
+        result["fk_speedup_vs_before"] = result["fk_batch_ns_per_pose_before"] / result["fk_batch_ns_per_pose"]
     result.update(_peer(model, J, T, out[0], single_poses, args))
     if "peer_batch_ns_per_pose" in result:
         result["batch_speedup_vs_peer"] = result["peer_batch_ns_per_pose"] / result["batch_ns_per_pose"]

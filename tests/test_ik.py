@@ -235,3 +235,19 @@ def test_batch_choice_follows_the_reference(ic, rng):
     flip, up, front, _ = configs_of(ic.geometry, nut[ok])
     assert ok.mean() > 0.5 and not flip.any() and up.all() and front.all()
     assert np.abs(fk(ic, nut[ok]) - fk(ic, J[ok])).max() < 1e-9
+
+
+def test_ik_and_ik_batch_take_their_arguments_in_one_order(ic, rng):
+    """Issue 14: the single and the batch solver share one signature, so a call reads the same for either."""
+    import inspect
+
+    single, batch = inspect.signature(ik).parameters, inspect.signature(ik_batch).parameters
+    assert list(single) == list(batch) == ["model", "T", "tool", "T_tool", "near", "config", "cost", "weights"]
+    assert all(single[name].default == batch[name].default for name in list(single)[2:])
+    tool = ic.tool("gripper")
+    J = random_joints(ic, 50, rng)
+    J = J[ic.limits.within(J)][:5]
+    T = fk(ic, J, tool)
+    chosen, ok = ik_batch(ic, T, tool, None, J, None, "time")
+    for j, t, c in zip(J, T, chosen):
+        assert np.allclose(ik(ic, t, tool, None, j, None, "time").best.joints, c, atol=1e-9)
