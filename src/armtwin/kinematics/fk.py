@@ -42,11 +42,20 @@ def faceplate(model: RobotModel, J: np.ndarray, out: np.ndarray | None = None) -
     """
     J = as_kernel_array(J)
     T = np.empty((J.shape[0], 4, 4)) if out is None else out
-    if T.shape != (J.shape[0], 4, 4) or T.dtype != float or not T.flags.c_contiguous:
+    if T.shape != (J.shape[0], 4, 4) or T.dtype != float or not (T.flags.c_contiguous and T.flags.aligned):
         raise InputError(f"out must be a C-contiguous float array shaped ({J.shape[0]}, 4, 4), got {T.shape}")
-    if not kernels.tcp_poses(Constants.of(model).array, J, _NO_TOOL, False, False, T):
+    if not tcp_poses(Constants.of(model).array, J, _NO_TOOL, False, False, T):
         raise InputError("joints contain NaN or infinity")
     return T
+
+
+def tcp_poses(const, J, T_tcp, with_tool, mounted, T) -> bool:
+    """The batch FK kernel for N poses: on every numba thread for a large batch, streamed to memory when T
+    outgrows the caches (kernels.tcp_poses_range). False when a joint is not finite."""
+    n, threads = J.shape[0], kernels.threads_for(J.shape[0])
+    if threads > 1:
+        return kernels.tcp_poses_parallel(const, J, T_tcp, with_tool, mounted, T, kernels.stream_for(T), threads)
+    return kernels.tcp_poses_range(const, J, T_tcp, with_tool, mounted, T, 0, n, kernels.stream_for(T))
 
 
 def fk(model: RobotModel, J, tool: Tool | None = None, T_tool: np.ndarray | None = None) -> np.ndarray:
@@ -55,17 +64,22 @@ def fk(model: RobotModel, J, tool: Tool | None = None, T_tool: np.ndarray | None
     `tool` is one of the model's tools; `T_tool` an explicit TCP-in-faceplate transform (e.g. from UTOOL).
     """
     J = as_kernel_array(J)
+    with_tool = tool is not None or T_tool is not None
+    const = Constants.of(model).array
+    if J.shape == (6,) and not with_tool:
+        T = np.empty((4, 4))
+        if kernels.faceplate_one(const, J, model.mounted, T):
+            return T
+        raise InputError("joints contain NaN or infinity")
     if J.shape != (6,) and (J.ndim != 2 or J.shape[1] != 6):
         raise InputError(f"joints must be shaped (6,) or (N, 6), got {J.shape}")
-    with_tool = tool is not None or T_tool is not None
     T_tcp = tool_transform(tool, T_tool) if with_tool else _NO_TOOL
-    const = Constants.of(model).array
     if J.ndim == 1:
         T = np.empty((4, 4))
         finite = kernels.tcp_pose(const, J, T_tcp, with_tool, model.mounted, T)
     else:
         T = np.empty((J.shape[0], 4, 4))
-        finite = kernels.tcp_poses(const, J, T_tcp, with_tool, model.mounted, T)
+        finite = tcp_poses(const, J, T_tcp, with_tool, model.mounted, T)
     if not finite:
         raise InputError("joints contain NaN or infinity")
     return T
