@@ -4,7 +4,6 @@ limit is the cell saying no: exit 1; bad input exits 2)."""
 
 from __future__ import annotations
 
-import functools
 import json
 import sys
 from pathlib import Path
@@ -15,31 +14,13 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from armtwin.cli.exits import CELL_SAYS_NO, EXIT_INPUT, exits_cleanly
+from armtwin.cli.exits import EXIT_REFUSED as EXIT_NO
 from armtwin.errors import ArmtwinError
-
-EXIT_NO = 1
-EXIT_INPUT = 2
 
 cell_app = typer.Typer(no_args_is_help=True, help="The cell: stations, clearances, placement, the full cycle, the line's takt.")
 out = Console(width=None if sys.stdout.isatty() else 150)
 err = Console(stderr=True, width=None if sys.stderr.isatty() else 150)
-
-
-def cell_says_no(function):
-    """Run `function`; a collision or a path the planner cannot find is one line on stderr and exit code 1."""
-
-    @functools.wraps(function)
-    def wrapper(*args, **kwargs):
-        from armtwin.cell.collision import CellCollision
-        from armtwin.cell.planner import NoPath
-
-        try:
-            return function(*args, **kwargs)
-        except (CellCollision, NoPath) as exc:
-            err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
-            raise typer.Exit(EXIT_NO) from None
-
-    return wrapper
 
 
 def clearance_line(summary: dict) -> str:
@@ -137,20 +118,6 @@ def _placement(cell_name, area_mm, step_mm, yaw_deg, yaw_step_deg, plot) -> dict
     return summary
 
 
-def fails_cleanly(command):
-    """armtwin's errors as one line on stderr and exit code 2."""
-
-    @functools.wraps(command)
-    def wrapper(*args, **kwargs):
-        try:
-            return command(*args, **kwargs)
-        except (ArmtwinError, OSError) as exc:
-            err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
-            raise typer.Exit(EXIT_INPUT) from None
-
-    return wrapper
-
-
 @cell_app.command("list")
 def cell_list():
     """The built-in cells."""
@@ -161,8 +128,7 @@ def cell_list():
 
 
 @cell_app.command("run")
-@fails_cleanly
-@cell_says_no
+@exits_cleanly(refused=CELL_SAYS_NO)
 def cell_run(
     cell: Optional[str] = typer.Option(None, "--cell", help="built-in cell name or a cell TOML file (default: the thesis's)"),
     program: Optional[Path] = typer.Option(None, "--program", help="the cycle's TP program (default: CELL_CYCLE)"),

@@ -6,7 +6,6 @@ work as arguments (`armtwin fk 0 -30 10 0 -45 0`); `--` before them is accepted 
 
 from __future__ import annotations
 
-import functools
 import json
 import os
 import sys
@@ -21,12 +20,13 @@ from rich.table import Table
 import armtwin
 from armtwin.cli import parse
 from armtwin.cli import middleware
+from armtwin.cli.exits import CELL_SAYS_NO, CONTROLLER_STOPS, EXIT_INPUT, EXIT_REFUSED, exits_cleanly
 from armtwin.cli.lazy import lazy_groups
 from armtwin.cli.twin import app as twin_app
 from armtwin.cli.views import compact_table, transfer_figure, transfer_table
 from armtwin.conventions import m_to_mm, pose_to_xyzwpr, rad_to_deg
-from armtwin.errors import ArmtwinError, Infeasible, InputError, SimulationDiverged
-from armtwin.cli.cell import cell_says_no, clearance_line, stopped_by_cell
+from armtwin.errors import InputError
+from armtwin.cli.cell import clearance_line, stopped_by_cell
 from armtwin.kinematics import config_of, fk, ik
 from armtwin.model import builtin_robots, load_robot
 from armtwin.model.robot import JOINT_NAMES, RobotModel
@@ -49,8 +49,6 @@ twin_app.command("up")(middleware.up)
 app.command("view")(middleware.view)
 
 NUMBERS = {"ignore_unknown_options": True, "allow_extra_args": False}
-EXIT_INPUT = 2
-EXIT_REFUSED = 1  # the arm's limits or the physics say no
 
 #: Outside a terminal (and without COLUMNS) rich would assume 80 columns and wrap wide tables such as `robot show`.
 WIDTH = None if "COLUMNS" in os.environ else 150
@@ -86,32 +84,6 @@ MAX_TP_RUN_S = 3600.0
 MIN_EXPORT_STEP_S = 0.01
 
 
-def _report(exc: Exception, code: int):
-    message = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
-    if isinstance(exc, OSError) and exc.strerror:
-        message = f"{exc.filename}: {exc.strerror}" if exc.filename else exc.strerror
-    err.print(f"error: {message}", markup=False, highlight=False, soft_wrap=True)
-    raise typer.Exit(code) from None
-
-
-def fails_cleanly(command):
-    """Turn armtwin's errors into one line on stderr: exit 1 when the arm or the physics says no (an infeasible
-    motion, a diverging simulation), exit 2 for bad input."""
-
-    @functools.wraps(command)
-    def wrapper(*args, **kwargs):
-        try:
-            return command(*args, **kwargs)
-        except (Infeasible, SimulationDiverged) as exc:
-            _report(exc, EXIT_REFUSED)
-        except BrokenPipeError:
-            raise  # the reader of stdout has gone (`| head`): click ends quietly with exit 1, as rich does
-        except (ArmtwinError, KeyError, OSError) as exc:
-            _report(exc, EXIT_INPUT)
-
-    return wrapper
-
-
 def _version(value: bool):
     if value:
         print(f"armtwin {armtwin.__version__}")
@@ -140,7 +112,7 @@ def _charge_kg(value: float, model: RobotModel, option: str = "--charge") -> flo
 
 
 @app.command("fk", context_settings=NUMBERS)
-@fails_cleanly
+@exits_cleanly()
 def fk_command(
     joints: list[str] = typer.Argument(..., help="J1 J2 J3 J4 J5 J6 in degrees (pendant convention)"),
     robot: Optional[str] = RobotOpt,
@@ -171,7 +143,7 @@ def fk_command(
 
 
 @app.command("ik", context_settings=NUMBERS)
-@fails_cleanly
+@exits_cleanly()
 def ik_command(
     pose: list[str] = typer.Argument(..., help="X Y Z (mm) W P R (deg) in WORLD"),
     robot: Optional[str] = RobotOpt,
@@ -209,7 +181,7 @@ def robot_list():
 
 
 @robot_app.command("show")
-@fails_cleanly
+@exits_cleanly()
 def robot_show(robot: Optional[str] = typer.Argument(None, help="built-in robot name or path (default r2000ic_210f)")):
     """Print a robot model: geometry, limits, speeds, standard poses, tools and inertials."""
     model = load_robot(robot)
@@ -236,7 +208,7 @@ def robot_show(robot: Optional[str] = typer.Argument(None, help="built-in robot 
 
 
 @robot_app.command("urdf")
-@fails_cleanly
+@exits_cleanly()
 def robot_urdf(
     robot: Optional[str] = typer.Argument(None, help="built-in robot name or path"),
     tool: Optional[str] = ToolOpt,
@@ -253,7 +225,7 @@ def robot_urdf(
 
 
 @app.command("demo")
-@fails_cleanly
+@exits_cleanly()
 def demo_command(
     output: Path = typer.Option(Path("out"), "--out", help="folder for the PNG figures"),
     robot: Optional[str] = RobotOpt,
@@ -272,7 +244,7 @@ def demo_command(
 
 
 @app.command("simulate")
-@fails_cleanly
+@exits_cleanly()
 def simulate_command(
     scenario: str = typer.Argument(..., help="point-to-point, path3d or collapse (zero torque; ignores --controller)"),
     controller: str = typer.Option("computed-torque", "--controller", help="computed-torque, workspace or pd-gravity"),
@@ -360,7 +332,7 @@ def _simulation_figures(log, result, folder: Path) -> list[Path]:
 
 
 @app.command("gravity-map")
-@fails_cleanly
+@exits_cleanly()
 def gravity_map_command(
     payload: float = typer.Option(5.0, "--payload", help="charge held at the TCP, kg (besides the gripper)"),
     steps: int = typer.Option(61, "--steps", help=f"grid points per axis (2 to {MAX_GRID_STEPS})"),
@@ -491,7 +463,7 @@ ChargeOpt = typer.Option(5.0, "--charge", help="charge held at the TCP, kg")
 
 
 @plan_app.command("joint")
-@fails_cleanly
+@exits_cleanly()
 def plan_joint(
     start: str = typer.Option(..., "--from", help="start joints J1,..,J6 (deg)"),
     goal: str = typer.Option(..., "--to", help="goal joints J1,..,J6 (deg)"),
@@ -543,7 +515,7 @@ def plan_joint(
 
 
 @plan_app.command("line")
-@fails_cleanly
+@exits_cleanly()
 def plan_line(
     start: str = typer.Option(..., "--from", help="start joints J1,..,J6 (deg)"),
     goal: str = typer.Option(..., "--to", help="goal TCP pose X,Y,Z (mm),W,P,R (deg) in WORLD"),
@@ -578,7 +550,7 @@ def plan_line(
 
 
 @plan_app.command("transfer")
-@fails_cleanly
+@exits_cleanly(refused=CELL_SAYS_NO)
 def plan_transfer(
     cell: Optional[str] = typer.Option(None, "--cell", help="built-in cell name or a cell TOML file (default: the thesis's)"),
     payload_accel: Optional[float] = typer.Option(None, "--payload-accel",
@@ -608,8 +580,7 @@ def plan_transfer(
     if payload_jerk is not None:
         parse.in_range(payload_jerk, "--payload-jerk", 0.0, MAX_PAYLOAD_JERK_M_S3, "m/s³", low_open=True)
     plot = parse.figure_folder(plot)
-    plan = cell_says_no(plan_hot_transfer)(the_cell, payload_accel, charge, payload_jerk=payload_jerk,
-                                          robot=model)
+    plan = plan_hot_transfer(the_cell, payload_accel, charge, payload_jerk=payload_jerk, robot=model)
     summary = plan.summary
     judgement = judge(plan.dyn, plan.optimal, summary["payload_accel_limit"] if summary["charge_kg"] > 0 else None,
                       model.tcp_speed)
@@ -638,11 +609,12 @@ def plan_transfer(
     if curve is not None and not meets:
         err.print(f"no transfer within the charge's acceleration limit keeps its skin at "
                   f"{summary['tradeoff']['min_close_temperature_C']:g} °C until the press closes", markup=False)
-        raise typer.Exit(1)
+        raise typer.Exit(EXIT_REFUSED)
     _refuse_if_broken(judgement)
 
 
 @tp_app.command("check")
+@exits_cleanly()
 def tp_check(
     files: list[Path] = typer.Argument(..., help=".LS files"),
     cell: Optional[str] = typer.Option(None, "--cell", help="the cell whose robot, UF and UT judge reach (default: the thesis's)"),
@@ -652,11 +624,7 @@ def tp_check(
     """Report what would fail or fault on a controller; exit 1 when there is an error."""
     from armtwin.cell.programs import check_files
 
-    try:
-        report = check_files(files, cell, robot)
-    except ArmtwinError as exc:
-        err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
-        raise typer.Exit(EXIT_INPUT) from None
+    report = check_files(files, cell, robot)
     if as_json:
         print(json.dumps(report))
     else:
@@ -668,11 +636,11 @@ def tp_check(
         warnings = len(report["diagnostics"]) - errors
         out.print(f"{len(files)} file(s): {errors} error(s), {warnings} warning(s)", markup=False, highlight=False)
     if not report["ok"]:
-        raise typer.Exit(1)
+        raise typer.Exit(EXIT_REFUSED)
 
 
 @tp_app.command("fmt")
-@fails_cleanly
+@exits_cleanly()
 def tp_fmt(file: Path = typer.Argument(..., help="an .LS file")):
     """Print the program in the canonical form a controller writes."""
     from armtwin.tp import parse_file
@@ -682,7 +650,7 @@ def tp_fmt(file: Path = typer.Argument(..., help="an .LS file")):
 
 
 @tp_app.command("run")
-@fails_cleanly
+@exits_cleanly(refused=CONTROLLER_STOPS)
 def tp_run(
     file: Optional[Path] = typer.Argument(None, help="an .LS file (default: the thesis's PRESS_CYCLE)"),
     io: Optional[Path] = typer.Option(None, "--io", help="I/O script (TOML); default: the thesis cell's for PRESS_CYCLE"),
@@ -702,7 +670,6 @@ def tp_run(
     stops the program (an alarm, a line it cannot run faithfully, a WAIT nothing satisfies, the time cap)."""
     from armtwin.cell import load_cell
     from armtwin.cell.programs import builtin_program_path, default_io_path, run_program
-    from armtwin.tp.faults import Deadlock, ProgramFault
 
     path = file if file is not None else builtin_program_path()
     io_path = io if io is not None else (default_io_path() if file is None else None)
@@ -710,16 +677,12 @@ def tp_run(
     parse.in_range(wait_timeout, "--wait-timeout", 0.0, MAX_SIMULATED_S, "s", low_open=True)
     parse.in_range(max_time, "--max-time", 0.0, MAX_TP_RUN_S, "s", low_open=True)
     model = _robot(robot or load_cell(cell).robot, inertials) if mode == "dynamic" else None
-    try:
-        run = run_program(path, cell, io_path, mode, controller, cycles, wait_timeout, tuple(breakpoint), max_time,
-                          robot, model)
-    except (ProgramFault, Deadlock) as exc:
-        err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
-        raise typer.Exit(1) from None
+    run = run_program(path, cell, io_path, mode, controller, cycles, wait_timeout, tuple(breakpoint), max_time,
+                      robot, model)
     if as_json:
         print(json.dumps(run.summary))
         if run.summary["timed_out"]:
-            raise typer.Exit(1)
+            raise typer.Exit(EXIT_REFUSED)
         stopped_by_cell(run.summary)
         return
     out.print(f"run with {run.summary['setting']}", markup=False, highlight=False)
@@ -743,7 +706,7 @@ def tp_run(
     if run.summary["timed_out"]:
         err.print(f"error: the run reached the simulated-time cap of {max_time:g} s (--max-time) before it ended",
                   markup=False)
-        raise typer.Exit(1)
+        raise typer.Exit(EXIT_REFUSED)
     if mode == "dynamic":
         out.print(f"{controller}: max tracking error {run.summary['max_error_mm']:.3f} mm, peak torque "
                   f"{run.summary['max_torque_ratio']:.2f} of the limits")
@@ -751,7 +714,7 @@ def tp_run(
 
 
 @tp_app.command("export")
-@fails_cleanly
+@exits_cleanly()
 def tp_export(
     name: str = typer.Option("TRANSFER", "--name", help="program name"),
     step: float = typer.Option(0.3, "--step", help=f"seconds between exported points (0.3 s: the ramp time of an L move; {MIN_EXPORT_STEP_S:g} to {MAX_PLAN_S:g})"),

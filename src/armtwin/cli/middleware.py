@@ -13,7 +13,8 @@ import numpy as np
 import typer
 
 from armtwin.cli import parse
-from armtwin.cli.twin import EXIT_NO, SWITCH_INTERVAL_S, _fails_cleanly, _models, _port, _until_signal, err
+from armtwin.cli.exits import TWIN_SAYS_NO, exits_cleanly
+from armtwin.cli.twin import SWITCH_INTERVAL_S, _models, _port, _until_signal
 from armtwin.errors import InputError
 
 DEFAULT_OPCUA = "opc.tcp://127.0.0.1:4840"
@@ -35,9 +36,8 @@ def run_stack(parts) -> None:
     with _until_signal() as done:
         try:
             lines = stack.start()
-        except (LinkFailed, OSError) as exc:
-            err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
-            raise typer.Exit(EXIT_NO) from None
+        except OSError as exc:  # a port in use: a part could not start, which is no input error (exit 1)
+            raise LinkFailed(str(exc)) from None
         for line in lines:
             print(line, flush=True)
         print("ready", flush=True)
@@ -82,7 +82,7 @@ RobotOpt = typer.Option(None, "--robot", help="robot name or TOML file (default:
 CellOpt = typer.Option(None, "--cell", help="cell name or TOML file (default: the thesis's)")
 
 
-@_fails_cleanly
+@exits_cleanly(refused=TWIN_SAYS_NO)
 def up(virtual: bool = VirtualOpt, connect: Optional[str] = ConnectOpt,
        dds: bool = typer.Option(False, "--dds", help="ROS 2 topics over DDS (loopback unless CYCLONEDDS_URI)"),
        opcua: bool = typer.Option(False, "--opcua", help="an OPC UA server with the OPC 40010 Robotics model"),
@@ -96,7 +96,7 @@ def up(virtual: bool = VirtualOpt, connect: Optional[str] = ConnectOpt,
                      opcua_endpoint, view, view_port, host, robot, cell))
 
 
-@_fails_cleanly
+@exits_cleanly(refused=TWIN_SAYS_NO)
 def view(connect: Optional[str] = ConnectOpt, port: int = typer.Option(8080, "--port", help="port (0: a free one)"),
          allow_motion: bool = typer.Option(False, "--allow-motion",
                                            help="with --connect: let the pendant move the real arm (through the gate)"),

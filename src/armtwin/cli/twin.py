@@ -7,7 +7,6 @@ input.
 from __future__ import annotations
 
 import contextlib
-import functools
 import json
 import signal
 import sys
@@ -23,13 +22,13 @@ import typer
 from rich.console import Console
 
 from armtwin.cli import parse
-from armtwin.errors import ArmtwinError, InputError
+from armtwin.cli.exits import EXIT_REFUSED, TWIN_SAYS_NO, exits_cleanly
+from armtwin.errors import InputError
 
 app = typer.Typer(no_args_is_help=True, help="The live twin: a virtual R-30iA and the client (simple_message).")
 err = Console(stderr=True, width=None if sys.stderr.isatty() else 150)
 out = Console(width=None if sys.stdout.isatty() else 150)
 
-EXIT_NO, EXIT_INPUT = 1, 2
 #: Thread switch interval for the twin's processes, s: short, so a reader thread waking for a packet does not
 #: wait behind a computing thread for Python's default 5 ms.
 SWITCH_INTERVAL_S = 0.0005
@@ -45,27 +44,6 @@ ZoneOpt = typer.Option([], "--zone", help="gate: keep out of this station's zone
 JsonOpt = typer.Option(False, "--json", help="print one JSON object")
 AllowOpt = typer.Option(False, "--allow-motion", help="allow commands that move the arm (read-only without it)")
 KeepOutOpt = typer.Option([], "--keep-out", help="a box no link may enter: x0,y0,z0,x1,y1,z1 in mm, WORLD (repeatable)")
-
-
-def _fails_cleanly(command):
-    """One line on stderr: exit 1 when the gate, the controller or the link says no, 2 for bad input."""
-
-    @functools.wraps(command)
-    def wrapper(*args, **kwargs):
-        from armtwin.twin.client import ControllerRefused, LinkFailed
-        from armtwin.twin.gate import MotionRefused
-
-        try:
-            return command(*args, **kwargs)
-        except (MotionRefused, LinkFailed, ControllerRefused) as exc:
-            err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
-            raise typer.Exit(EXIT_NO) from None
-        except (ArmtwinError, KeyError, OSError) as exc:
-            message = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
-            err.print(f"error: {message}", markup=False, highlight=False, soft_wrap=True)
-            raise typer.Exit(EXIT_INPUT) from None
-
-    return wrapper
 
 
 def _models(robot_name: str | None, cell_name: str | None):
@@ -99,7 +77,7 @@ def _until_signal():
 
 
 @app.command("serve")
-@_fails_cleanly
+@exits_cleanly(refused=TWIN_SAYS_NO)
 def serve(
     host: str = typer.Option("127.0.0.1", "--host", help="address to bind (loopback unless told otherwise)"),
     state_port: int = StatePortOpt,
@@ -150,7 +128,7 @@ def serve(
 
 
 @app.command("connect")
-@_fails_cleanly
+@exits_cleanly(refused=TWIN_SAYS_NO)
 def connect(host: str = HostOpt, state_port: int = StatePortOpt, relay_port: int = RelayPortOpt,
             seconds: float = typer.Option(1.0, "--seconds", help="how long to listen, s"), as_json: bool = JsonOpt,
             dds: bool = typer.Option(False, "--dds", help="bridge the link to ROS 2 topics over DDS until stopped "
@@ -197,7 +175,7 @@ def _meta(cell, robot, tool, host, state_port, relay_port) -> dict:
 
 
 @app.command("record")
-@_fails_cleanly
+@exits_cleanly(refused=TWIN_SAYS_NO)
 def record(host: str = HostOpt, state_port: int = StatePortOpt, relay_port: int = RelayPortOpt,
            seconds: float = typer.Option(10.0, "--seconds", help="how long to record, s"),
            db: Path = typer.Option(..., "--db", help="SQLite file to write (appended to when it exists)"),
@@ -278,11 +256,11 @@ def _print_result(result, as_json: bool):
                   f"{result.points} point(s); joints (deg) {' '.join(f'{v:.3f}' for v in result.joints_deg)}; "
                   f"largest deviation from the model {result.max_deviation_deg:.3f} deg", highlight=False)
     if not result.reached:
-        raise typer.Exit(EXIT_NO)
+        raise typer.Exit(EXIT_REFUSED)
 
 
 @app.command("move")
-@_fails_cleanly
+@exits_cleanly(refused=TWIN_SAYS_NO)
 def move(to: str = typer.Option(..., "--to", help="target joints J1,..,J6 (deg)"),
          speed: float = typer.Option(20.0, "--speed", help="J speed, % of the datasheet speeds"),
          allow_motion: bool = AllowOpt, host: str = HostOpt, state_port: int = StatePortOpt,
@@ -297,7 +275,7 @@ def move(to: str = typer.Option(..., "--to", help="target joints J1,..,J6 (deg)"
 
 
 @app.command("run")
-@_fails_cleanly
+@exits_cleanly(refused=TWIN_SAYS_NO)
 def run(program: Path = typer.Argument(..., help="a TP program (.LS)"),
         io: Optional[Path] = typer.Option(None, "--io", help="I/O script (TOML) for the program's WAITs"),
         step: float = typer.Option(0.5, "--step", help="s between the points sampled from the planned motion"),
@@ -319,7 +297,7 @@ def run(program: Path = typer.Argument(..., help="a TP program (.LS)"),
 
 
 @app.command("report")
-@_fails_cleanly
+@exits_cleanly(refused=TWIN_SAYS_NO)
 def report(file: Path = typer.Argument(..., help="a log written by twin record/move/run --db"),
            output: Path = typer.Option(Path("out"), "--out", help="folder for the PNGs and twin_report.html")):
     """Measured against the model: PNG figures and one self-contained HTML page."""
