@@ -5,16 +5,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
-
-from armtwin.cell.geometry import Box, Cylinder, Mesh  # noqa: E402
-from armtwin.cell.world import CollisionModel, cell_world  # noqa: E402
-from armtwin.conventions import pendant_to_serial  # noqa: E402
+from armtwin.cell.geometry import Box, Cylinder, Mesh
+from armtwin.cell.world import CollisionModel, cell_world
+from armtwin.conventions import pendant_to_serial
+from armtwin.report.canvas import new_figure, save_png
 
 ARM_COLOUR = "#f2c200"  # FANUC yellow
 TOOL_COLOUR = "#555555"
@@ -87,18 +85,13 @@ def _shape(world: CollisionModel, k: int):
 
 def cell_figure(cell, J, path: Path, title: str = "", world: CollisionModel | None = None) -> Path:
     """A PNG of the cell with the arm at J."""
-    fig = plt.figure(figsize=(8, 6.5))
+    fig = Figure(figsize=(8, 6.5))
     ax = fig.add_subplot(projection="3d")
     draw_cell(ax, cell, J, world)
     ax.view_init(elev=28, azim=-125)
     if title:
         ax.set_title(title)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_png(fig, path)
 
 
 def placement_figure(study, path: Path) -> Path:
@@ -107,7 +100,7 @@ def placement_figure(study, path: Path) -> Path:
     from armtwin.cell.placement import reach_map
 
     x, y, frac, w = reach_map(study, 0.0)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
+    fig, axes = new_figure((11, 4.6), 1, 2)
     for ax, values, label in ((axes[0], frac, "positions reachable (share)"), (axes[1], w, "min manipulability")):
         sc = ax.scatter(x * 1000, y * 1000, c=values, s=260, marker="s", cmap="viridis")
         fig.colorbar(sc, ax=ax, label=label)
@@ -119,9 +112,4 @@ def placement_figure(study, path: Path) -> Path:
         ax.set_aspect("equal")
         ax.legend(loc="lower left", fontsize=8)
     fig.suptitle(f"placement: cycle {study.current.cycle_s:.2f} s at the thesis's base, {study.best.cycle_s:.2f} s at the best")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_png(fig, path)

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from matplotlib.figure import Figure
 import numpy as np
+from matplotlib.figure import Figure
 
 from armtwin.conventions import m_to_mm
 from armtwin.kinematics import config_of, fk, ik_branches, link_frames
 from armtwin.model.robot import RobotModel, Tool
+from armtwin.report.canvas import new_figure, save_png
 
 #: Link frames drawn as the arm's skeleton: base_link, J1..J6 origins, faceplate (see LINK_FRAMES).
 SKELETON = (0, 1, 2, 3, 4, 5, 7)
@@ -56,9 +57,7 @@ def standard_poses_figure(model: RobotModel, path: Path, tool: Tool | None = Non
         _frame_axes(ax, f"{name}: J = ({joints}) deg{limits}\n{config_of(model.geometry, J)}")
     fig.suptitle(f"{model.title}: the thesis's standard poses (WORLD frame, red square = "
                  f"{'TCP' if tool else 'faceplate'})")
-    fig.tight_layout(rect=(0, 0, 1, 0.92))
-    fig.savefig(path, dpi=110)
-    return path
+    return save_png(fig, path, rect=(0, 0, 1, 0.92))
 
 
 def branches_figure(model: RobotModel, T_face: np.ndarray, target_mm: np.ndarray, path: Path,
@@ -80,9 +79,7 @@ def branches_figure(model: RobotModel, T_face: np.ndarray, target_mm: np.ndarray
         status = ("breaks " + broken[0].split(" outside")[0]) if broken else "inside the limits"
         _frame_axes(ax, f"{config_of(model.geometry, J)}: {status}\nJ = ({values})")
     fig.suptitle(title)
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
-    fig.savefig(path, dpi=100)
-    return path
+    return save_png(fig, path, dpi=100, rect=(0, 0, 1, 0.95))
 
 
 def wrist_centres(model: RobotModel, J: np.ndarray) -> np.ndarray:
@@ -103,8 +100,7 @@ def workspace_slice_figure(model: RobotModel, path: Path, samples: int = 400) ->
     inside = lim.within(J)
     centres = m_to_mm(wrist_centres(model, J))
     elbow = np.abs(np.cos(J[:, 2] + J[:, 1] + g.elbow_angle))
-    fig = Figure(figsize=(13, 6))
-    ax, ax_joint = fig.subplots(1, 2)
+    fig, (ax, ax_joint) = new_figure((13, 6), 1, 2)
     ax.scatter(centres[~inside, 0], centres[~inside, 2], s=1, color="lightgrey",
                label="removed by the J2/J3 interference limit")
     sc = ax.scatter(centres[inside, 0], centres[inside, 2], c=elbow[inside], s=1, cmap="viridis")
@@ -126,6 +122,4 @@ def workspace_slice_figure(model: RobotModel, path: Path, samples: int = 400) ->
     ax_joint.set_ylabel("J3 deg (pendant, from horizontal)")
     ax_joint.set_title("the same grid in joint space: blank = outside the limits")
     fig.suptitle(f"{model.title}: workspace slice")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    return path
+    return save_png(fig, path)

@@ -5,20 +5,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from armtwin.report.canvas import GRID_ALPHA, label_axes, new_figure, save_png
 
 KIND_COLOURS = {"motion": "#4C72B0", "dwell": "#8C8C8C", "wait": "#F2F2F2", "station": "#55A868"}
-
-
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
 
 
 def gantt_figure(cycle, path: Path) -> Path:
@@ -29,7 +18,7 @@ def gantt_figure(cycle, path: Path) -> Path:
         if row not in rows:
             rows.append(row)
     critical = {(a.resource, a.name, round(a.start_s, 9)) for a in cycle.critical_path}
-    fig, ax = plt.subplots(figsize=(11, 0.6 * len(rows) + 1.8))
+    fig, ax = new_figure((11, 0.6 * len(rows) + 1.8))
     span = max(a.end_s for a in cycle.activities)
     char_s = span / 150.0  # about one character of the 7-point labels
     for a in cycle.activities:
@@ -49,14 +38,14 @@ def gantt_figure(cycle, path: Path) -> Path:
     ax.set_title(f"one cycle, {cycle.cycle_time_s:.2f} s: motion (blue), timed WAIT (grey), WAIT on a signal "
                  "(white), stations (green); critical path in red", fontsize=9)
     ax.set_xlim(0, span * 1.01)
-    ax.grid(axis="x", alpha=0.3)
-    return _save(fig, path)
+    ax.grid(axis="x", alpha=GRID_ALPHA)
+    return save_png(fig, path)
 
 
 def charge_temperature_figure(charge, path: Path) -> Path:
     """Mean and skin temperature from the grip to the press closed, the minimum and the phases."""
     c = charge.cooling
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig, axes = new_figure((9, 6), 2, 1, sharex=True)
     axes[0].plot(c.t_s, c.temperature_C, label=f"mean (lumped), {charge.at_close_C:.1f} °C at close")
     axes[0].plot(c.t_s, c.surface_temperature_C, label=f"skin (semi-infinite), {charge.surface_at_close_C:.1f} °C at close")
     axes[0].axhline(charge.min_close_temperature_C, color="red", lw=0.9,
@@ -68,21 +57,22 @@ def charge_temperature_figure(charge, path: Path) -> Path:
     axes[1].set_xlabel("time from the grip in the oven buffer (s)")
     for ax in axes:
         ax.axvline(charge.release_s - charge.grip_s, color="#888", ls="--", lw=0.8)
-        ax.grid(alpha=0.3)
+        ax.grid(alpha=GRID_ALPHA)
     axes[0].set_title(f"the charge from the grip to the press closed (released in the mould at "
                       f"{charge.release_s - charge.grip_s:.2f} s); budget {'over an hour' if charge.budget_s is None else f'{charge.budget_s:.1f} s'}", fontsize=9)
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def tradeoff_figure(tradeoff, path: Path) -> Path:
     """Transfer time and temperature at close against the charge's peak acceleration."""
     pts = tradeoff.points
-    fig, ax = plt.subplots(figsize=(8, 4.6))
+    fig, ax = new_figure((8, 4.6))
     accel = [p.peak_accel_m_s2 for p in pts]
     ax.plot(accel, [p.duration_s for p in pts], "o-", color="C0", label="transfer time")
     ax.axvline(tradeoff.accel_limit_m_s2, color="red", lw=0.9, label=f"charge limit {tradeoff.accel_limit_m_s2:g} m/s²")
-    ax.set_xlabel("peak charge acceleration (m/s²)")
-    ax.set_ylabel("transfer time (s)", color="C0")
+    label_axes(ax, "peak charge acceleration (m/s²)", "transfer time (s)",
+          "the hot transfer: speed against acceleration against temperature (TOPP-RA at each limit)", title_size=9)
+    ax.yaxis.label.set_color("C0")
     right = ax.twinx()
     right.plot(accel, [p.surface_close_temperature_C for p in pts], "s-", color="C3", label="skin at close")
     right.plot(accel, [p.close_temperature_C for p in pts], "^-", color="C1", label="mean at close")
@@ -90,27 +80,22 @@ def tradeoff_figure(tradeoff, path: Path) -> Path:
     right.set_ylabel("temperature at press close (°C)", color="C3")
     lines = ax.get_legend_handles_labels()[0] + right.get_legend_handles_labels()[0]
     ax.legend(lines, [h.get_label() for h in lines], fontsize=8, loc="center right")
-    ax.set_title("the hot transfer: speed against acceleration against temperature (TOPP-RA at each limit)", fontsize=9)
-    ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def line_figure(sweep, nominal_cycle_s: float, path: Path) -> Path:
     """The line's output against the robot-press cycle time."""
-    fig, ax = plt.subplots(figsize=(8, 4.2))
+    fig, ax = new_figure((8, 4.2))
     ax.plot([c for c, _ in sweep], [p for _, p in sweep], "o-")
     ax.axvline(nominal_cycle_s, color="#888", ls="--", lw=0.9, label=f"the cell's cycle, {nominal_cycle_s:.1f} s")
-    ax.set_xlabel("robot-press cycle time (s), the robot's own times scaled")
-    ax.set_ylabel("line output (good parts / h)")
-    ax.set_title("the line's output against the robot's cycle time (SimPy, one shift)", fontsize=9)
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    return _save(fig, path)
+    label_axes(ax, "robot-press cycle time (s), the robot's own times scaled", "line output (good parts / h)",
+          "the line's output against the robot's cycle time (SimPy, one shift)", {"fontsize": 8}, title_size=9)
+    return save_png(fig, path)
 
 
 def clearance_figure(clearance, path: Path) -> Path:
     """The smallest clearance of each motion line against time, the cell's clearance and contact."""
-    fig, ax = plt.subplots(figsize=(11, 3.8))
+    fig, ax = new_figure((11, 3.8))
     for m in clearance.motions:
         colour = "red" if m.min_clearance_m < clearance.clearance_m else "C0"
         end = max(m.end_s, m.start_s + 0.05)
@@ -122,9 +107,7 @@ def clearance_figure(clearance, path: Path) -> Path:
     ax.annotate(f"{closest.min_clearance_m * 1000:.1f} mm, {' / '.join(closest.pair)}\n{closest.program} line "
                 f"{closest.line}", (closest.start_s, closest.min_clearance_m * 1000.0), xytext=(10, 25),
                 textcoords="offset points", fontsize=8, arrowprops={"arrowstyle": "->"})
-    ax.set_xlabel("time in the cycle (s)")
-    ax.set_ylabel("min clearance (mm)")
-    ax.set_title("clearance along the cycle: each motion line's closest approach (exact, on the meshes)", fontsize=9)
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    return _save(fig, path)
+    label_axes(ax, "time in the cycle (s)", "min clearance (mm)",
+          "clearance along the cycle: each motion line's closest approach (exact, on the meshes)", {"fontsize": 8},
+          title_size=9)
+    return save_png(fig, path)

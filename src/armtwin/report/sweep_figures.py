@@ -5,19 +5,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+from armtwin.report.canvas import new_figure, save_png
 
 
 def _grid(rows, x: str, y: str, value):
@@ -32,14 +22,14 @@ def _grid(rows, x: str, y: str, value):
 
 def _map(ax, xs, ys, grid, label: str):
     mesh = ax.pcolormesh(xs, ys, grid, shading="nearest", cmap="viridis")
-    plt.colorbar(mesh, ax=ax, label=label)
+    ax.figure.colorbar(mesh, ax=ax, label=label)
 
 
 def montecarlo_figure(rows, path: Path) -> Path:
     """Histograms of settle time (the moves that never settled counted apart) and of the peak error."""
     settle = np.array([r.settle_time_s for r in rows if r.settle_time_s is not None])
     unsettled = sum(r.settle_time_s is None for r in rows)
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+    fig, (a, b) = new_figure((10, 4), 1, 2)
     a.hist(settle, bins=20, color="tab:blue")
     a.set_xlabel("settle time to 1 mm (s)")
     a.set_ylabel("samples")
@@ -47,12 +37,12 @@ def montecarlo_figure(rows, path: Path) -> Path:
     b.hist([r.max_error_mm for r in rows], bins=20, color="tab:orange")
     b.set_xlabel("peak tracking error (mm)")
     b.set_title("under model uncertainty")
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def gains_figure(rows, path: Path) -> Path:
     """Settle time and stability margin over ω_n × ζ; the unstable region hatched."""
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (a, b) = new_figure((11, 4.2), 1, 2)
     xs, ys, settle = _grid(rows, "omega_n", "zeta", lambda r: r.settle_time_s)
     _map(a, xs, ys, settle, "settle time (s)")
     a.set_title("settle time (blank: never settled)")
@@ -64,18 +54,18 @@ def gains_figure(rows, path: Path) -> Path:
     for ax in (a, b):
         ax.set_xlabel("ω_n (rad/s)")
         ax.set_ylabel("ζ")
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def placement_figure(rows, path: Path) -> Path:
     """Cycle time of the hot transfer over base offsets (blank: unreachable)."""
-    fig, ax = plt.subplots(figsize=(6.4, 5))
+    fig, ax = new_figure((6.4, 5))
     xs, ys, grid = _grid(rows, "dx_m", "dy_m", lambda r: r.cycle_time_s)
     _map(ax, xs, ys, grid, "cycle time (s)")
     ax.set_xlabel("base offset X (m)")
     ax.set_ylabel("base offset Y (m)")
     ax.set_title("hot transfer over base placements (blank: unreachable)")
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def sweep_figure(kind: str, rows, path: Path) -> Path:

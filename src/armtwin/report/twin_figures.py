@@ -5,14 +5,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from armtwin.model.robot import JOINT_NAMES  # noqa: E402
-
+from armtwin.model.robot import JOINT_NAMES
+from armtwin.report.canvas import JOINT_LEGEND, bounds, joint_lines, label_axes, new_figure, save_png
 
 #: A jump in time longer than this between two samples breaks the plotted line (a gap, or another recording).
 BREAK_S = 0.5
@@ -32,61 +28,40 @@ def _shade_gaps(ax, gaps):
 def joints_figure(recording, path: Path) -> Path:
     """Measured J (solid) and the model's predicted motion (dashed, during commanded moves), deg."""
     s = recording.samples
-    fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), sharex=True)
+    fig, axes = new_figure((13, 6.5), 2, 3, sharex=True)
     t, J = _broken(s.t_s, s.J)
     _, model = _broken(s.t_s, s.J - s.deviation)
     for i, ax in enumerate(axes.flat):
         ax.plot(t, np.degrees(J[:, i]), lw=1.4, label="measured")
         ax.plot(t, np.degrees(model[:, i]), "--", lw=1.2, label="model")
         _shade_gaps(ax, recording.gaps)
-        ax.set_title(JOINT_NAMES[i])
-        ax.set_ylabel("deg")
-        ax.grid(alpha=0.3)
-    for ax in axes[1]:
-        ax.set_xlabel("t (s)")
+        label_axes(ax, "t (s)" if i >= 3 else "", "deg", JOINT_NAMES[i])
     axes[0, 0].legend(loc="best", fontsize=8)
     fig.suptitle("measured joints and the model's predicted motion (gaps shaded)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_png(fig, path)
+
+
+def _joints_over_time(recording, Y: np.ndarray, ylabel: str, title: str):
+    """A figure of the six columns of Y (N, 6) against the log's time, its gaps shaded; (figure, axes)."""
+    fig, ax = new_figure((11, 4))
+    t, broken = _broken(recording.samples.t_s, Y)
+    joint_lines(ax, t, broken, lw=1.1)
+    _shade_gaps(ax, recording.gaps)
+    label_axes(ax, "t (s)", ylabel, title, JOINT_LEGEND)
+    return fig, ax
 
 
 def deviation_figure(recording, path: Path) -> Path:
     """Measured minus predicted joints over time, deg."""
-    s = recording.samples
-    fig, ax = plt.subplots(figsize=(11, 4))
-    t, deviation = _broken(s.t_s, s.deviation)
-    for i in range(6):
-        ax.plot(t, np.degrees(deviation[:, i]), lw=1.1, label=JOINT_NAMES[i])
-    _shade_gaps(ax, recording.gaps)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("measured − model (deg)")
-    ax.grid(alpha=0.3)
-    ax.legend(ncol=6, fontsize=8)
-    ax.set_title("deviation from the model's predicted motion during commanded moves")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    fig, _ = _joints_over_time(recording, np.degrees(recording.samples.deviation), "measured − model (deg)",
+                               "deviation from the model's predicted motion during commanded moves")
+    return save_png(fig, path)
 
 
 def torque_figure(recording, limits: np.ndarray, path: Path) -> Path:
     """Predicted motor torques as a fraction of the drive limits."""
-    s = recording.samples
-    fig, ax = plt.subplots(figsize=(11, 4))
-    t, tau = _broken(s.t_s, s.tau_nm)
-    for i in range(6):
-        ax.plot(t, tau[:, i] / limits[i], lw=1.1, label=JOINT_NAMES[i])
-    _shade_gaps(ax, recording.gaps)
-    ax.axhline(1.0, color="k", lw=0.8, ls=":")
-    ax.axhline(-1.0, color="k", lw=0.8, ls=":")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("τ / τ_max")
-    ax.grid(alpha=0.3)
-    ax.legend(ncol=6, fontsize=8)
-    ax.set_title("motor torques the model predicts for the measured motion (inverse dynamics, cell payload)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    fig, ax = _joints_over_time(recording, recording.samples.tau_nm / limits, "τ / τ_max",
+                                "motor torques the model predicts for the measured motion (inverse dynamics, "
+                                "cell payload)")
+    bounds(ax, 1.0, color="k", lw=0.8, ls=":")
+    return save_png(fig, path)
