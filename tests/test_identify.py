@@ -8,6 +8,7 @@ computed-torque controller's tracking of the true plant.
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -133,9 +134,12 @@ def test_noisy_log_within_stated_bounds(arm, noisy):
     assert ident.fit.physically_consistent
     assert error <= 0.03
     assert error <= np.abs(ols - beta).max() / np.abs(beta).max()
-    validation, per_joint = validation_error(ident, check)
-    assert validation <= 0.05
-    assert per_joint.shape == (6,)
+    validation = validation_error(ident, check)
+    assert validation.torque_rms_error_rel <= 0.05
+    assert len(validation.per_joint_rms_Nm) == 6 and max(validation.per_joint_rms_Nm) > 0
+    summary = replace(ident.summary(), validation=validation).as_dict()
+    assert summary["validation_torque_rms_error_rel"] == validation.torque_rms_error_rel
+    assert "robot_file" not in summary and "validation_torque_rms_error_rel" not in ident.summary().as_dict()
 
 
 def test_identified_model_tracks_the_true_plant_better(arm, noisy):

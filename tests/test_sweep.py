@@ -29,14 +29,15 @@ def test_montecarlo_on_a_local_cluster_of_two_workers(tmp_path):
     assert [r.seed for r in sweep.rows] == [3 * 1_000_003 + k for k in range(6)]  # every row, in order
     local = montecarlo_batch(robot, Move(), Uncertainty(), [r.seed for r in sweep.rows[:2]])
     assert local == sweep.rows[:2]  # a worker computes what this process computes
-    result = write_outputs(sweep, tmp_path)
+    outputs = write_outputs(sweep, tmp_path)
+    result = outputs.as_dict()
     table = pq.read_table(tmp_path / "montecarlo.parquet")
     assert table.num_rows == 6 and "settle_time_s" in table.column_names
     assert json.loads((tmp_path / "montecarlo.json").read_text())["samples"] == 6
-    assert (tmp_path / "montecarlo.png").stat().st_size > 10_000
+    assert (tmp_path / "montecarlo.png").stat().st_size > 10_000 and outputs.figure == tmp_path / "montecarlo.png"
     assert set(result) >= {"samples", "settle_time_s_p50", "settle_time_s_p95", "max_error_mm_p95", "wall_s"}
     settled = sorted(r.settle_time_s for r in sweep.rows if r.settle_time_s is not None)
-    assert result["settle_time_s_p50"] in settled
+    assert outputs.summary.settle_time_s_p50 in settled and result["settle_time_s_p50"] == outputs.summary.settle_time_s_p50
 
 
 def test_stability_margin_of_the_sampled_loop():
@@ -82,4 +83,24 @@ def test_summary_counts_unsettled_moves_as_worst():
 
     rows = [MonteCarloRow(k, 0.0, 1.0, 1.0, None if k == 0 else 1.0 + k, 1.0, 1.0, 0.0) for k in range(10)]
     result = summary(Sweep("montecarlo", rows, 1, 0.0))
-    assert result["settle_time_s_p50"] == 7.0  # of 2..10 and one inf, the upper median and result["settle_time_s_p95"] is None and result["unsettled"] == 1
+    assert result.settle_time_s_p50 == 7.0  # of 2..10 and one inf, the upper median
+    assert result.settle_time_s_p95 is None and result.unsettled == 1 and result.samples == 10
+
+
+def test_gain_and_placement_summaries_pick_the_best_row_and_keep_the_json_keys(tmp_path):
+    from armtwin.sweep import GainRow, PlacementRow, SweepOutputs
+    from armtwin.sweep.run import Sweep
+
+    rows = [GainRow(10.0, 1.0, 0.9, 2.0, 8.0), GainRow(20.0, 1.0, 0.5, 1.0, 15.0), GainRow(90.0, 0.4, 0.2, 1.0, -3.0),
+            GainRow(30.0, 0.4, None, 9.0, 1.0)]
+    gains = summary(Sweep("gains", rows, 2, 1.5))
+    assert (gains.points, gains.stable, gains.best) == (4, 3, rows[1])  # the unstable one settles first, not kept
+    placed = summary(Sweep("placement", [PlacementRow(0.0, 0.0, 3.2, ""), PlacementRow(0.1, 0.0, None, "reach"),
+                                         PlacementRow(0.0, 0.1, 3.1, "")], 1, 0.5))
+    assert (placed.points, placed.reachable, placed.best.dy_m) == (3, 2, 0.1)
+    as_json = SweepOutputs(gains, tmp_path / "gains.parquet", tmp_path / "gains.png").as_dict()
+    assert list(as_json) == ["kind", "tasks", "wall_s", "points", "stable", "best", "parquet", "figure"]
+    assert as_json["best"] == {"omega_n": 20.0, "zeta": 1.0, "settle_time_s": 0.5, "max_error_mm": 1.0,
+                               "stability_margin_1_s": 15.0}
+    assert as_json["figure"] == str(tmp_path / "gains.png")
+    assert summary(Sweep("gains", rows[2:3], 1, 0.1)).best is None

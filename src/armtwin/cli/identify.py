@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
@@ -91,34 +92,33 @@ def fit_command(
     ident = identify(nominal, _samples(log, cutoff), parse_payload(payload))
     summary = ident.summary()
     if validate is not None:
-        rel, per_joint = validation_error(ident, _samples(validate, cutoff))
-        summary["validation_torque_rms_error_rel"] = rel
-        summary["validation_per_joint_rms_Nm"] = per_joint.tolist()
+        summary = replace(summary, validation=validation_error(ident, _samples(validate, cutoff)))
     if write_robot is not None:
         identified = identified_robot(ident, source=f"identified from {log}")
         write_robot.write_text(robot_to_toml(identified, comment=(
             f"{model.title}: link inertials, armature and friction identified by armtwin from {log}\n"
             f"({ident.samples} samples, condition number {ident.fit.condition_number:.4g}, "
             f"fit torque error {100 * ident.fit.fit_torque_rms_error_rel:.3g} % rms)")), encoding="utf-8")
-        summary["robot_file"] = str(write_robot)
+        summary = replace(summary, robot_file=str(write_robot))
     if as_json:
-        print(json.dumps(summary))
+        print(json.dumps(summary.as_dict()))
         return
     table = Table(title=f"identified from {log} ({ident.samples} samples, {ident.basis.size} base parameters)")
     table.add_column("joint")
     table.add_column("fit rms N·m", justify="right")
     if validate is not None:
         table.add_column("validation rms N·m", justify="right")
+    checked = summary.validation
     for i, name in enumerate(JOINT_NAMES):
-        row = [name, f"{summary['per_joint_rms_Nm'][i]:.2f}"]
-        if validate is not None:
-            row.append(f"{summary['validation_per_joint_rms_Nm'][i]:.2f}")
+        row = [name, f"{summary.per_joint_rms_Nm[i]:.2f}"]
+        if checked is not None:
+            row.append(f"{checked.per_joint_rms_Nm[i]:.2f}")
         table.add_row(*row)
     out.print(table)
-    out.print(f"condition number {summary['condition_number']:.4g}, fit torque error "
-              f"{100 * summary['fit_torque_rms_error_rel']:.3g} % rms"
-              + (f", validation {100 * summary['validation_torque_rms_error_rel']:.3g} % rms" if validate else "")
-              + f", physically consistent: {'yes' if summary['physically_consistent'] else 'no'}")
+    out.print(f"condition number {summary.condition_number:.4g}, fit torque error "
+              f"{100 * summary.fit_torque_rms_error_rel:.3g} % rms"
+              + (f", validation {100 * checked.torque_rms_error_rel:.3g} % rms" if checked else "")
+              + f", physically consistent: {'yes' if summary.physically_consistent else 'no'}")
     if write_robot is not None:
         out.print(f"wrote {write_robot} (use it as --robot {write_robot})")
 
@@ -161,16 +161,9 @@ def plan_excitation_command(
     else:
         name = "".join(c if c.isalnum() else "_" for c in output.stem).upper()
         output.write_text(write(joint_program(name, t, J, step, comment="identification excitation")), encoding="utf-8")
-    summary = {"output": str(output), "duration_s": duration, "harmonics": harmonics,
-               "condition_number": excitation.condition_number,
-               "initial_condition_number": excitation.initial_condition_number,
-               "peak_speed_ratio": excitation.peak_speed_ratio,
-               "peak_acceleration_ratio": excitation.peak_acceleration_ratio,
-               "peak_torque_ratio": excitation.peak_torque_ratio,
-               "lowest_point_m": excitation.lowest_point_m, "cell": the_cell.name,
-               **_clearance_mm(excitation)}
     if as_json:
-        print(json.dumps(summary))
+        print(json.dumps({"output": str(output), "duration_s": duration, "harmonics": harmonics,
+                          "cell": the_cell.name, **excitation.as_dict()}))
         return
     out.print(f"wrote {output}: {duration:g} s, condition number {excitation.condition_number:.4g} "
               f"(from {excitation.initial_condition_number:.4g}); peak speed {100 * excitation.peak_speed_ratio:.0f} %, "
@@ -193,14 +186,3 @@ def _world(cell, robot, charge: bool):
         return None
     tool = robot.tool(cell.tool) if cell.tool in robot.tools else None
     return build_collision_model(robot, tool, cell.geometry, working_states(cell.stations), charge)
-
-
-def _clearance_mm(excitation) -> dict:
-    """The clearance fields of the JSON (mm; null without a cell geometry)."""
-    def mm(v):
-        return None if v is None else 1000.0 * v
-
-    return {"min_clearance_mm": mm(excitation.min_clearance_m),
-            "clearance_pair": None if excitation.clearance_pair is None else list(excitation.clearance_pair),
-            "clearance_bound_mm": mm(excitation.clearance_bound_m),
-            "clearance_required_mm": mm(excitation.clearance_required_m)}

@@ -37,6 +37,7 @@ SchedulerOpt = typer.Option(None, "--scheduler", help="address of a running Dask
 OutOpt = typer.Option(Path("out/sweep"), "--out", help="folder for KIND.parquet, KIND.json and KIND.png")
 BatchOpt = typer.Option(8, "--batch", help="simulations or plans per task")
 JsonOpt = typer.Option(False, "--json", help="print one JSON object")
+RobotOpt = typer.Option(None, "--robot", help="built-in robot name or robot TOML file")
 REFUSED = (ClusterUnreachable, SweepIncomplete)
 
 
@@ -54,8 +55,11 @@ def parse_grid(text: str, option: str) -> list[float]:
         raise InputError(f"{option}: expected A:B:N (N values from A to B) or A,B,C, got {text!r}") from None
 
 
-def _finish(sweep, folder: Path, as_json: bool) -> None:
-    result = write_outputs(sweep, folder)
+def _run_and_write(study, workers: Optional[int], scheduler: Optional[str], folder: Path, as_json: bool) -> None:
+    """study(client) on the cluster of --workers or --scheduler; its outputs written to --out and printed."""
+    with dask_client(workers, scheduler) as client:
+        sweep = study(client)
+    result = write_outputs(sweep, folder).as_dict()
     if as_json:
         print(json.dumps(result))
         return
@@ -67,7 +71,7 @@ def _finish(sweep, folder: Path, as_json: bool) -> None:
 @exits_cleanly(refused=REFUSED)
 def montecarlo_command(
     samples: int = typer.Option(64, "--samples", help="closed loops, each with its own model error"),
-    robot: Optional[str] = typer.Option(None, "--robot", help="built-in robot name or robot TOML file"),
+    robot: Optional[str] = RobotOpt,
     payload_sigma: float = typer.Option(5.0, "--payload-sigma", help="sigma of the payload the controller believes, kg"),
     inertia_sigma: float = typer.Option(0.1, "--inertia-sigma", help="sigma of the controller's link mass/inertia scale"),
     friction_sigma: float = typer.Option(0.3, "--friction-sigma", help="sigma of the controller's friction scale"),
@@ -82,10 +86,9 @@ def montecarlo_command(
         if not np.isfinite(value) or value < 0:
             raise InputError(f"{name} must be a number >= 0, got {value}")
     model = load_robot(robot)
-    with dask_client(workers, scheduler) as client:
-        sweep = montecarlo(client, model, samples, Move(omega_n=omega),
-                           Uncertainty(payload_sigma, inertia_sigma, friction_sigma), batch, seed)
-    _finish(sweep, folder, as_json)
+    believed = Uncertainty(payload_sigma, inertia_sigma, friction_sigma)
+    _run_and_write(lambda client: montecarlo(client, model, samples, Move(omega_n=omega), believed, batch, seed),
+                   workers, scheduler, folder, as_json)
 
 
 @sweep_app.command("gains")
@@ -94,7 +97,7 @@ def gains_command(
     omega: str = typer.Option("4:60:8", "--omega", help="natural frequencies, rad/s: A:B:N or A,B,C"),
     zeta: str = typer.Option("0.4:1.2:5", "--zeta", help="damping ratios: A:B:N or A,B,C"),
     inertia: float = typer.Option(0.9, "--inertia", help="scale of the controller's link masses and inertias"),
-    robot: Optional[str] = typer.Option(None, "--robot", help="built-in robot name or robot TOML file"),
+    robot: Optional[str] = RobotOpt,
     workers: Optional[int] = WorkersOpt, scheduler: Optional[str] = SchedulerOpt, folder: Path = OutOpt,
     batch: int = BatchOpt, as_json: bool = JsonOpt,
 ):
@@ -103,9 +106,8 @@ def gains_command(
     if min(omegas) <= 0 or min(zetas) <= 0 or not np.isfinite(inertia) or inertia <= 0:
         raise InputError("--omega, --zeta and --inertia must be positive")
     model = load_robot(robot)
-    with dask_client(workers, scheduler) as client:
-        sweep = gains(client, model, omegas, zetas, inertia, Move(integral=False), batch)
-    _finish(sweep, folder, as_json)
+    _run_and_write(lambda client: gains(client, model, omegas, zetas, inertia, Move(integral=False), batch),
+                   workers, scheduler, folder, as_json)
 
 
 @sweep_app.command("placement")
@@ -121,6 +123,5 @@ def placement_command(
     """Cycle time of the hot transfer over base placements."""
     xs, ys = parse_grid(dx, "--dx"), parse_grid(dy, "--dy")
     the_cell = load_cell(cell)
-    with dask_client(workers, scheduler) as client:
-        sweep = placement(client, the_cell, xs, ys, payload_accel, batch)
-    _finish(sweep, folder, as_json)
+    _run_and_write(lambda client: placement(client, the_cell, xs, ys, payload_accel, batch),
+                   workers, scheduler, folder, as_json)

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.optimize
 
+from armtwin.conventions import m_to_mm
 from armtwin.dynamics.algorithms import inverse_dynamics
 from armtwin.dynamics.model import DynamicsModel, Payload, set_payload, with_changes
 from armtwin.errors import ArmtwinError, InputError
@@ -66,6 +67,21 @@ class Excitation:
     clearance_pair: tuple[str, str] | None = None  # the two bodies that have it
     clearance_bound_m: float | None = None  # what holds everywhere along the motion (spacing bound)
     clearance_required_m: float | None = None  # the cell's clearance
+
+    def as_dict(self) -> dict:
+        """The JSON of `identify plan-excitation`: the ratios, the lowest point (m) and the clearances in mm (null
+        without a cell geometry)."""
+        return {"condition_number": self.condition_number, "initial_condition_number": self.initial_condition_number,
+                "peak_speed_ratio": self.peak_speed_ratio, "peak_acceleration_ratio": self.peak_acceleration_ratio,
+                "peak_torque_ratio": self.peak_torque_ratio, "lowest_point_m": self.lowest_point_m,
+                "min_clearance_mm": _mm(self.min_clearance_m),
+                "clearance_pair": None if self.clearance_pair is None else list(self.clearance_pair),
+                "clearance_bound_mm": _mm(self.clearance_bound_m),
+                "clearance_required_mm": _mm(self.clearance_required_m)}
+
+
+def _mm(length_m: float | None) -> float | None:
+    return None if length_m is None else float(m_to_mm(length_m))
 
 
 class _Problem:

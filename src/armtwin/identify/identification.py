@@ -29,14 +29,48 @@ class Identification:
     payload: Payload
     samples: int
 
-    def summary(self) -> dict:
-        """The CLI's JSON: base_parameters, condition_number, fit_torque_rms_error_rel, per_joint_rms_Nm."""
-        return {"base_parameters": dict(zip(self.basis.names(), self.fit.base_parameters.tolist())),
-                "condition_number": self.fit.condition_number,
-                "fit_torque_rms_error_rel": self.fit.fit_torque_rms_error_rel,
-                "per_joint_rms_Nm": self.fit.per_joint_rms_Nm.tolist(),
-                "physically_consistent": self.fit.physically_consistent,
-                "samples": self.samples}
+    def summary(self) -> FitSummary:
+        """What the fit says, for the CLI's table and JSON."""
+        return FitSummary(dict(zip(self.basis.names(), self.fit.base_parameters.tolist())),
+                          self.fit.condition_number, self.fit.fit_torque_rms_error_rel,
+                          tuple(self.fit.per_joint_rms_Nm.tolist()), self.fit.physically_consistent, self.samples)
+
+
+@dataclass(frozen=True)
+class Validation:
+    """The identified model on a log the fit never saw: ‖τ − τ̂‖/‖τ‖ and the rms torque error per joint, N·m."""
+
+    torque_rms_error_rel: float
+    per_joint_rms_Nm: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class FitSummary:
+    """An identification as the user reads it: the base parameters by name, the regressor's condition number,
+    the relative and per-joint (N·m) rms torque errors of the fit, whether the model is physically consistent,
+    the samples used; with a validation log, its errors; with a written robot file, its path."""
+
+    base_parameters: dict[str, float]
+    condition_number: float
+    fit_torque_rms_error_rel: float
+    per_joint_rms_Nm: tuple[float, ...]
+    physically_consistent: bool
+    samples: int
+    validation: Validation | None = None
+    robot_file: str | None = None
+
+    def as_dict(self) -> dict:
+        """The JSON of `armtwin identify --json` (the validation and robot-file keys only when there are some)."""
+        out = {"base_parameters": self.base_parameters, "condition_number": self.condition_number,
+               "fit_torque_rms_error_rel": self.fit_torque_rms_error_rel,
+               "per_joint_rms_Nm": list(self.per_joint_rms_Nm), "physically_consistent": self.physically_consistent,
+               "samples": self.samples}
+        if self.validation is not None:
+            out.update(validation_torque_rms_error_rel=self.validation.torque_rms_error_rel,
+                       validation_per_joint_rms_Nm=list(self.validation.per_joint_rms_Nm))
+        if self.robot_file is not None:
+            out["robot_file"] = self.robot_file
+        return out
 
 
 def payload_parameters(dyn: DynamicsModel, payload: Payload) -> np.ndarray:
@@ -62,10 +96,11 @@ def identify(nominal: DynamicsModel, samples: Samples, payload: Payload | None =
     return Identification(fit, basis, nominal, payload, len(samples))
 
 
-def validation_error(ident: Identification, samples: Samples) -> tuple[float, np.ndarray]:
-    """(‖τ − τ̂‖/‖τ‖, rms per joint N·m) of the identified model on samples it was not fitted on."""
+def validation_error(ident: Identification, samples: Samples) -> Validation:
+    """‖τ − τ̂‖/‖τ‖ and the rms per joint (N·m) of the identified model on samples it was not fitted on."""
     W, tau = _filtered(ident.nominal, samples)
-    return torque_errors(W, tau, ident.fit.theta)
+    rel, per_joint = torque_errors(W, tau, ident.fit.theta)
+    return Validation(rel, tuple(per_joint.tolist()))
 
 
 def _filtered(dyn: DynamicsModel, samples: Samples) -> tuple[np.ndarray, np.ndarray]:

@@ -14,7 +14,15 @@ import numpy as np
 from armtwin.cell.model import Cell
 from armtwin.errors import ArmtwinError, InputError
 from armtwin.model.robot import RobotModel
-from armtwin.sweep.tasks import Move, Uncertainty, gains_batch, montecarlo_batch, placement_batch
+from armtwin.sweep.tasks import (
+    GainRow,
+    Move,
+    PlacementRow,
+    Uncertainty,
+    gains_batch,
+    montecarlo_batch,
+    placement_batch,
+)
 
 
 class SweepIncomplete(ArmtwinError):
@@ -83,31 +91,78 @@ def _percentile(values: list[float | None], q: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def summary(sweep: Sweep) -> dict:
-    """The figures of a sweep; for Monte Carlo {"samples", "settle_time_s_p50", "settle_time_s_p95",
-    "max_error_mm_p95", "wall_s"}."""
+@dataclass(frozen=True)
+class SweepSummary:
+    """What every sweep reports: its kind, the Dask tasks it ran and its wall time (s)."""
+
+    kind: str
+    tasks: int
+    wall_s: float
+
+
+@dataclass(frozen=True)
+class MonteCarloSummary(SweepSummary):
+    """Monte Carlo: the samples, the 50th and 95th percentile settle times (s; None when the moves that never
+    settled reach the percentile), the 95th percentile peak error (mm), how many never settled."""
+
+    samples: int
+    settle_time_s_p50: float | None
+    settle_time_s_p95: float | None
+    max_error_mm_p95: float | None
+    unsettled: int
+
+
+@dataclass(frozen=True)
+class GainsSummary(SweepSummary):
+    """A gain map: its points, how many are stable, the stable one that settles first (None: none settles)."""
+
+    points: int
+    stable: int
+    best: GainRow | None
+
+
+@dataclass(frozen=True)
+class PlacementSummary(SweepSummary):
+    """Base placements: the offsets tried, how many reach every station, the one with the shortest transfer."""
+
+    points: int
+    reachable: int
+    best: PlacementRow | None
+
+
+@dataclass(frozen=True)
+class SweepOutputs:
+    """A sweep's summary and the files written beside it (out/KIND.parquet, out/KIND.png, out/KIND.json)."""
+
+    summary: SweepSummary
+    parquet: Path
+    figure: Path
+
+    def as_dict(self) -> dict:
+        """The summary's fields (a best row as its own object), then the paths of the Parquet file and the PNG."""
+        return {**asdict(self.summary), "parquet": str(self.parquet), "figure": str(self.figure)}
+
+
+def summary(sweep: Sweep) -> SweepSummary:
+    """The figures of a sweep, by its kind."""
     rows = sweep.rows
-    out = {"kind": sweep.kind, "tasks": sweep.tasks, "wall_s": sweep.wall_s}
     if sweep.kind == "montecarlo":
         settle = [r.settle_time_s for r in rows]
-        out.update(samples=len(rows), settle_time_s_p50=_percentile(settle, 50),
-                   settle_time_s_p95=_percentile(settle, 95),
-                   max_error_mm_p95=_percentile([r.max_error_mm for r in rows], 95),
-                   unsettled=sum(s is None for s in settle))
-    elif sweep.kind == "gains":
+        return MonteCarloSummary(sweep.kind, sweep.tasks, sweep.wall_s, len(rows), _percentile(settle, 50),
+                                 _percentile(settle, 95), _percentile([r.max_error_mm for r in rows], 95),
+                                 sum(s is None for s in settle))
+    if sweep.kind == "gains":
         stable = [r for r in rows if r.stability_margin_1_s > 0 and r.settle_time_s is not None]
         best = min(stable, key=lambda r: (r.settle_time_s, r.max_error_mm), default=None)
-        out.update(points=len(rows), stable=sum(r.stability_margin_1_s > 0 for r in rows),
-                   best=asdict(best) if best else None)
-    else:
-        reachable = [r for r in rows if r.cycle_time_s is not None]
-        best = min(reachable, key=lambda r: r.cycle_time_s, default=None)
-        out.update(points=len(rows), reachable=len(reachable), best=asdict(best) if best else None)
-    return out
+        return GainsSummary(sweep.kind, sweep.tasks, sweep.wall_s, len(rows),
+                            sum(r.stability_margin_1_s > 0 for r in rows), best)
+    reachable = [r for r in rows if r.cycle_time_s is not None]
+    best = min(reachable, key=lambda r: r.cycle_time_s, default=None)
+    return PlacementSummary(sweep.kind, sweep.tasks, sweep.wall_s, len(rows), len(reachable), best)
 
 
-def write_outputs(sweep: Sweep, out: Path) -> dict:
-    """out/KIND.parquet, out/KIND.json and out/KIND.png; returns the summary (with the paths)."""
+def write_outputs(sweep: Sweep, out: Path) -> SweepOutputs:
+    """out/KIND.parquet, out/KIND.json (the summary with the paths) and out/KIND.png."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -117,9 +172,8 @@ def write_outputs(sweep: Sweep, out: Path) -> dict:
     columns = {f.name: [getattr(r, f.name) for r in sweep.rows] for f in fields(sweep.rows[0])}
     table = pa.table({name: pa.array([None if isinstance(v, float) and not math.isfinite(v) else v for v in values])
                       for name, values in columns.items()})
-    pq.write_table(table, out / f"{sweep.kind}.parquet")
-    result = summary(sweep)
-    result.update(parquet=str(out / f"{sweep.kind}.parquet"), figure=str(out / f"{sweep.kind}.png"))
-    sweep_figure(sweep.kind, sweep.rows, out / f"{sweep.kind}.png")
-    (out / f"{sweep.kind}.json").write_text(json.dumps(result, indent=2), encoding="utf-8")
-    return result
+    outputs = SweepOutputs(summary(sweep), out / f"{sweep.kind}.parquet", out / f"{sweep.kind}.png")
+    pq.write_table(table, outputs.parquet)
+    sweep_figure(sweep.kind, sweep.rows, outputs.figure)
+    (out / f"{sweep.kind}.json").write_text(json.dumps(outputs.as_dict(), indent=2), encoding="utf-8")
+    return outputs
