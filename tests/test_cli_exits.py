@@ -97,3 +97,18 @@ def test_an_exit_the_command_chose_passes_through():
     with pytest.raises(typer.Exit) as done:
         verdict()
     assert done.value.exit_code == EXIT_REFUSED
+
+
+def test_a_part_that_cannot_start_exits_1_not_as_bad_input():
+    """`twin up` on a port another socket holds: the link failed (exit 1), one line naming why."""
+    import socket
+    import subprocess
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        done = subprocess.run([sys.executable, "-m", "armtwin", "twin", "up", "--state-port", str(port),
+                               "--relay-port", "0"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == EXIT_REFUSED and done.stdout == ""
+    assert done.stderr.count("\n") == 1 and done.stderr.startswith("error: ") and "in use" in done.stderr

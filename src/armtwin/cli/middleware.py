@@ -9,12 +9,22 @@ from __future__ import annotations
 import sys
 from typing import Optional
 
-import numpy as np
 import typer
 
 from armtwin.cli import parse
 from armtwin.cli.exits import TWIN_SAYS_NO, exits_cleanly
-from armtwin.cli.twin import SWITCH_INTERVAL_S, _models, _port, _until_signal
+from armtwin.cli.twin import (
+    DEFAULT_SPEED_PCT,
+    DEFAULT_START_DEG,
+    DEFAULT_STATE_RATE_HZ,
+    SIGNAL_POLL_S,
+    SWITCH_INTERVAL_S,
+    _models,
+    _port,
+    _until_signal,
+    start_inside_limits,
+    virtual_settings,
+)
 from armtwin.errors import InputError
 
 DEFAULT_OPCUA = "opc.tcp://127.0.0.1:4840"
@@ -26,11 +36,8 @@ def run_stack(parts) -> None:
     from armtwin.twin.stack import Stack
 
     models = _models(parts.robot, parts.cell)
-    J0 = parts.J0
-    if J0 is not None:
-        broken = models[1].limits.violations(J0)
-        if broken:
-            raise InputError(f"--start breaks a limit: {broken[0]}")
+    if parts.J0 is not None:
+        start_inside_limits(parts.J0, models[1])
     sys.setswitchinterval(SWITCH_INTERVAL_S)
     stack = Stack(parts, models)
     with _until_signal() as done:
@@ -41,7 +48,7 @@ def run_stack(parts) -> None:
         for line in lines:
             print(line, flush=True)
         print("ready", flush=True)
-        while not done.wait(0.2):
+        while not done.wait(SIGNAL_POLL_S):
             pass
         stack.stop()
     print("stopped", flush=True)
@@ -54,10 +61,7 @@ def _parts(virtual: bool, connect: Optional[str], state_port: int, relay_port: i
 
     if connect is not None and virtual:
         raise InputError("--virtual and --connect exclude each other")
-    if not (np.isfinite(rate) and 1.0 <= rate <= 1000.0):
-        raise InputError(f"--rate must be in [1, 1000] Hz, got {rate}")
-    if not (np.isfinite(speed) and 0 < speed <= 100):
-        raise InputError(f"--speed must be in (0, 100] %, got {speed}")
+    virtual_settings(rate, speed)
     if opcua and not opcua_endpoint.startswith("opc.tcp://"):
         raise InputError(f"--opcua-endpoint must start with opc.tcp://, got {opcua_endpoint!r}")
     return Parts(virtual=connect is None, host=connect or host, state_port=_port(state_port, "--state-port"),
@@ -71,10 +75,10 @@ VirtualOpt = typer.Option(False, "--virtual", help="run a virtual R-30iA in this
 ConnectOpt = typer.Option(None, "--connect", help="a controller's address instead of the virtual one")
 StatePortOpt = typer.Option(11002, "--state-port", help="ros_state port (0: a free one for the virtual controller)")
 RelayPortOpt = typer.Option(11000, "--relay-port", help="ros_relay port (0: a free one for the virtual controller)")
-RateOpt = typer.Option(40.0, "--rate", help="virtual controller: state rate, Hz")
-StartOpt = typer.Option("0,0,0,0,0,0", "--start", help="virtual controller: joints at power-on J1,..,J6 (deg)")
+RateOpt = typer.Option(DEFAULT_STATE_RATE_HZ, "--rate", help="virtual controller: state rate, Hz")
+StartOpt = typer.Option(DEFAULT_START_DEG, "--start", help="virtual controller: joints at power-on J1,..,J6 (deg)")
 AllowOpt = typer.Option(False, "--allow-motion", help="let DDS, OPC UA and the view move the arm (through the gate)")
-SpeedOpt = typer.Option(20.0, "--speed", help="J speed of commanded points, % of the datasheet speeds")
+SpeedOpt = typer.Option(DEFAULT_SPEED_PCT, "--speed", help="J speed of commanded points, % of the datasheet speeds")
 OpcEndpointOpt = typer.Option(DEFAULT_OPCUA, "--opcua-endpoint", help="OPC UA endpoint to serve")
 ViewPortOpt = typer.Option(8080, "--view-port", help="port of the browser pendant (0: a free one)")
 BindOpt = typer.Option("127.0.0.1", "--host", help="address the virtual controller and the view bind")

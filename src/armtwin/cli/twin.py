@@ -12,7 +12,7 @@ import signal
 import sys
 import threading
 import time
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Optional
@@ -64,6 +64,36 @@ def _port(value: int, name: str) -> int:
     return value
 
 
+#: The state rates a virtual controller streams at, Hz, and its default: a real R-30iA's ros_state runs about 40.
+STATE_RATE_HZ = (1.0, 1000.0)
+DEFAULT_STATE_RATE_HZ = 40.0
+#: The J speed of commanded points unless --speed says otherwise, % of the datasheet speeds.
+DEFAULT_SPEED_PCT = 20.0
+#: A virtual controller's power-on joints unless --start says otherwise, J1,..,J6 (deg).
+DEFAULT_START_DEG = "0,0,0,0,0,0"
+#: How long the first state sample may take after connecting, s (the real controller sends one every 25 ms).
+FIRST_STATE_TIMEOUT_S = 2.0
+#: How often a server loop looks whether SIGINT or SIGTERM came, s.
+SIGNAL_POLL_S = 0.2
+
+
+def virtual_settings(rate_hz: float, speed_pct: float, cnt: int | None = None) -> None:
+    """Refuse a virtual controller's --rate (Hz), --speed (% of the datasheet speeds) or --cnt (0..100) outside
+    what it runs."""
+    parse.in_range(rate_hz, "--rate", *STATE_RATE_HZ, "Hz")
+    parse.in_range(speed_pct, "--speed", 0.0, 100.0, "%", low_open=True)
+    if cnt is not None:
+        parse.whole_in_range(cnt, "--cnt", 0, 100, "(CNT)")
+
+
+def start_inside_limits(J0: np.ndarray, robot) -> np.ndarray:
+    """The power-on joints of --start, refused when they break one of the robot's limits."""
+    broken = robot.limits.violations(J0)
+    if broken:
+        raise InputError(f"--start breaks a limit: {broken[0]}")
+    return J0
+
+
 @contextlib.contextmanager
 def _until_signal():
     """An event set by SIGINT or SIGTERM while the block runs (the previous handlers come back after it)."""
@@ -82,38 +112,28 @@ def serve(
     host: str = typer.Option("127.0.0.1", "--host", help="address to bind (loopback unless told otherwise)"),
     state_port: int = StatePortOpt,
     relay_port: int = RelayPortOpt,
-    rate: float = typer.Option(40.0, "--rate", help="state rate, Hz (ros_state runs about 40)"),
+    rate: float = typer.Option(DEFAULT_STATE_RATE_HZ, "--rate", help="state rate, Hz (ros_state runs about 40)"),
     robot: Optional[str] = RobotOpt,
     cell: Optional[str] = CellOpt,
-    start: str = typer.Option("0,0,0,0,0,0", "--start", help="joints at power-on J1,..,J6 (deg)"),
-    speed: float = typer.Option(20.0, "--speed", help="R[1]: J speed of a point with velocity 0, %"),
+    start: str = typer.Option(DEFAULT_START_DEG, "--start", help="joints at power-on J1,..,J6 (deg)"),
+    speed: float = typer.Option(DEFAULT_SPEED_PCT, "--speed", help="R[1]: J speed of a point with velocity 0, %"),
     cnt: int = typer.Option(50, "--cnt", help="R[2]: CNT of every point"),
     dds: bool = typer.Option(False, "--dds", help="also bridge it to ROS 2 topics over DDS (read-only; see twin up)"),
 ):
     """A virtual R-30iA: ros_state and ros_relay on the wire, armtwin's dynamics in real time behind it."""
     from armtwin.twin.virtual_controller import VirtualController
 
+    virtual_settings(rate, speed, cnt)
     if dds:
         from armtwin.cli.middleware import _parts, run_stack
 
         parts = _parts(True, None, state_port, relay_port, rate, start, False, speed, True, False, "", False, 0, host,
                        robot, cell)
-        if not 0 <= cnt <= 100:
-            raise InputError(f"--cnt must be in 0..100, got {cnt}")
         parts.cnt = cnt
         return run_stack(parts)
 
-    if not (np.isfinite(rate) and 1.0 <= rate <= 1000.0):
-        raise InputError(f"--rate must be in [1, 1000] Hz, got {rate}")
-    if not (np.isfinite(speed) and 0 < speed <= 100):
-        raise InputError(f"--speed must be in (0, 100] %, got {speed}")
-    if not 0 <= cnt <= 100:
-        raise InputError(f"--cnt must be in 0..100, got {cnt}")
     _, model, tool, dyn = _models(robot, cell)
-    J0 = parse.joints_deg(start, "--start")
-    broken = model.limits.violations(J0)
-    if broken:
-        raise InputError(f"--start breaks a limit: {broken[0]}")
+    J0 = start_inside_limits(parse.joints_deg(start, "--start"), model)
     sys.setswitchinterval(SWITCH_INTERVAL_S)
     vc = VirtualController(model, dyn, J0, host, _port(state_port, "--state-port"), _port(relay_port, "--relay-port"),
                            rate, speed, cnt)
@@ -121,10 +141,24 @@ def serve(
         vc.start()
         print(f"ready: ros_state on {host}:{vc.state_port}, ros_relay on {host}:{vc.relay_port}, {rate:g} Hz, "
               f"{model.name}, J R[1]={speed:g}% CNT R[2]={cnt}", flush=True)
-        while not done.wait(0.2):
+        while not done.wait(SIGNAL_POLL_S):
             pass
         vc.stop()
     print("stopped", flush=True)
+
+
+@dataclass(frozen=True)
+class Connected:
+    """What `twin connect` saw: the latest joints (deg), the state rate (Hz), the controller's STATUS fields (None
+    before the first), when the first sample came (s, session clock)."""
+
+    joints_deg: tuple[float, ...]
+    rate_hz: float
+    status: dict[str, int] | None
+    first_sample_s: float
+
+    def as_dict(self) -> dict:
+        return {**asdict(self), "joints_deg": list(self.joints_deg)}
 
 
 @app.command("connect")
@@ -139,25 +173,24 @@ def connect(host: str = HostOpt, state_port: int = StatePortOpt, relay_port: int
     if dds:
         from armtwin.cli.middleware import _parts, run_stack
 
-        return run_stack(_parts(False, host, state_port, relay_port, 40.0, "0,0,0,0,0,0", False, 20.0, True, False, "",
-                                False, 0, host, None, None))
+        return run_stack(_parts(False, host, state_port, relay_port, DEFAULT_STATE_RATE_HZ, DEFAULT_START_DEG, False,
+                                DEFAULT_SPEED_PCT, True, False, "", False, 0, host, None, None))
 
     with Session(host, _port(state_port, "--state-port")) as session:
-        first = session.wait_for_state(2.0)
+        first = session.wait_for_state(FIRST_STATE_TIMEOUT_S)
         RelayLink(host, _port(relay_port, "--relay-port")).close()
         time.sleep(max(0.0, seconds))
         summary = session.summary(seconds)
         latest, status = session.stream.latest, session.stream.status
-    result = {"joints_deg": np.degrees(latest.J).tolist(), "rate_hz": summary.rate_hz,
-              "status": None if status is None else {k: v for k, v in asdict(status).items()
-                                                     if k not in ("comm_type", "reply_code")},
-              "first_sample_s": first.t_s}
+    result = Connected(tuple(np.degrees(latest.J).tolist()), summary.rate_hz,
+                       None if status is None else {k: v for k, v in asdict(status).items()
+                                                    if k not in ("comm_type", "reply_code")}, first.t_s)
     if as_json:
-        print(json.dumps(result))
+        print(json.dumps(result.as_dict()))
         return
-    out.print(f"connected to {host}: state {state_port}, relay {relay_port}; {summary.rate_hz:.1f} Hz")
-    out.print("joints (deg): " + " ".join(f"{v:.3f}" for v in result["joints_deg"]), highlight=False)
-    out.print(f"status: {result['status'] or 'none received yet'}", highlight=False)
+    out.print(f"connected to {host}: state {state_port}, relay {relay_port}; {result.rate_hz:.1f} Hz")
+    out.print("joints (deg): " + " ".join(f"{v:.3f}" for v in result.joints_deg), highlight=False)
+    out.print(f"status: {result.status or 'none received yet'}", highlight=False)
 
 
 def _recorder(db: Path, meta: dict, robot, tool, dyn):
@@ -234,7 +267,7 @@ def _execute(host, state_port, relay_port, robot, cell, db, points_of, speed, al
                                                  model, tool, dyn)
     with Session(host, _port(state_port, "--state-port"), recorder) as session:
         gate = _gate(model, tool, allow_motion, session.watchdog, max_speed, max_step, keep_out, rules)
-        points = points_of(session.wait_for_state(2.0).J)
+        points = points_of(session.wait_for_state(FIRST_STATE_TIMEOUT_S).J)
         relay = RelayLink(host, _port(relay_port, "--relay-port"))
         try:
             return execute(session, relay, gate, model, tool, points, speed, recorder)
@@ -262,7 +295,7 @@ def _print_result(result, as_json: bool):
 @app.command("move")
 @exits_cleanly(refused=TWIN_SAYS_NO)
 def move(to: str = typer.Option(..., "--to", help="target joints J1,..,J6 (deg)"),
-         speed: float = typer.Option(20.0, "--speed", help="J speed, % of the datasheet speeds"),
+         speed: float = typer.Option(DEFAULT_SPEED_PCT, "--speed", help="J speed, % of the datasheet speeds"),
          allow_motion: bool = AllowOpt, host: str = HostOpt, state_port: int = StatePortOpt,
          relay_port: int = RelayPortOpt, robot: Optional[str] = RobotOpt, cell: Optional[str] = CellOpt,
          db: Optional[Path] = DbOpt, max_speed: float = MaxSpeedOpt, max_step: float = MaxStepOpt,
@@ -279,7 +312,7 @@ def move(to: str = typer.Option(..., "--to", help="target joints J1,..,J6 (deg)"
 def run(program: Path = typer.Argument(..., help="a TP program (.LS)"),
         io: Optional[Path] = typer.Option(None, "--io", help="I/O script (TOML) for the program's WAITs"),
         step: float = typer.Option(0.5, "--step", help="s between the points sampled from the planned motion"),
-        speed: float = typer.Option(20.0, "--speed", help="J speed of every point, %"),
+        speed: float = typer.Option(DEFAULT_SPEED_PCT, "--speed", help="J speed of every point, %"),
         allow_motion: bool = AllowOpt, host: str = HostOpt, state_port: int = StatePortOpt,
         relay_port: int = RelayPortOpt, robot: Optional[str] = RobotOpt, cell: Optional[str] = CellOpt,
         db: Optional[Path] = DbOpt, max_speed: float = MaxSpeedOpt, max_step: float = MaxStepOpt,

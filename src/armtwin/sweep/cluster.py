@@ -28,19 +28,12 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
         except (OSError, TimeoutError) as exc:
             raise ClusterUnreachable(f"no Dask scheduler answered at {scheduler} within {CONNECT_TIMEOUT_S:g} s "
                                      f"({exc})") from None
-        try:
+        with client:
             yield client
-        finally:
-            client.close()
         return
     workers = 2 if workers is None else workers
     if not isinstance(workers, int) or workers < 1:
         raise InputError(f"--workers must be a whole number >= 1, got {workers!r}")
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=logging.ERROR)
-    client = Client(cluster)
-    try:
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
         yield client
-    finally:
-        client.close()
-        cluster.close()
