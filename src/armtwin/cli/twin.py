@@ -7,13 +7,12 @@ input.
 from __future__ import annotations
 
 import contextlib
-import functools
 import json
 import signal
 import sys
 import threading
 import time
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Optional
@@ -23,13 +22,13 @@ import typer
 from rich.console import Console
 
 from armtwin.cli import parse
-from armtwin.errors import ArmtwinError, InputError
+from armtwin.cli.exits import EXIT_REFUSED, TWIN_SAYS_NO, exits_cleanly
+from armtwin.errors import InputError
 
 app = typer.Typer(no_args_is_help=True, help="The live twin: a virtual R-30iA and the client (simple_message).")
 err = Console(stderr=True, width=None if sys.stderr.isatty() else 150)
 out = Console(width=None if sys.stdout.isatty() else 150)
 
-EXIT_NO, EXIT_INPUT = 1, 2
 #: Thread switch interval for the twin's processes, s: short, so a reader thread waking for a packet does not
 #: wait behind a computing thread for Python's default 5 ms.
 SWITCH_INTERVAL_S = 0.0005
@@ -45,27 +44,6 @@ ZoneOpt = typer.Option([], "--zone", help="gate: keep out of this station's zone
 JsonOpt = typer.Option(False, "--json", help="print one JSON object")
 AllowOpt = typer.Option(False, "--allow-motion", help="allow commands that move the arm (read-only without it)")
 KeepOutOpt = typer.Option([], "--keep-out", help="a box no link may enter: x0,y0,z0,x1,y1,z1 in mm, WORLD (repeatable)")
-
-
-def _fails_cleanly(command):
-    """One line on stderr: exit 1 when the gate, the controller or the link says no, 2 for bad input."""
-
-    @functools.wraps(command)
-    def wrapper(*args, **kwargs):
-        from armtwin.twin.client import ControllerRefused, LinkFailed
-        from armtwin.twin.gate import MotionRefused
-
-        try:
-            return command(*args, **kwargs)
-        except (MotionRefused, LinkFailed, ControllerRefused) as exc:
-            err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
-            raise typer.Exit(EXIT_NO) from None
-        except (ArmtwinError, KeyError, OSError) as exc:
-            message = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
-            err.print(f"error: {message}", markup=False, highlight=False, soft_wrap=True)
-            raise typer.Exit(EXIT_INPUT) from None
-
-    return wrapper
 
 
 def _models(robot_name: str | None, cell_name: str | None):
@@ -86,6 +64,36 @@ def _port(value: int, name: str) -> int:
     return value
 
 
+#: The state rates a virtual controller streams at, Hz, and its default: a real R-30iA's ros_state runs about 40.
+STATE_RATE_HZ = (1.0, 1000.0)
+DEFAULT_STATE_RATE_HZ = 40.0
+#: The J speed of commanded points unless --speed says otherwise, % of the datasheet speeds.
+DEFAULT_SPEED_PCT = 20.0
+#: A virtual controller's power-on joints unless --start says otherwise, J1,..,J6 (deg).
+DEFAULT_START_DEG = "0,0,0,0,0,0"
+#: How long the first state sample may take after connecting, s (the real controller sends one every 25 ms).
+FIRST_STATE_TIMEOUT_S = 2.0
+#: How often a server loop looks whether SIGINT or SIGTERM came, s.
+SIGNAL_POLL_S = 0.2
+
+
+def virtual_settings(rate_hz: float, speed_pct: float, cnt: int | None = None) -> None:
+    """Refuse a virtual controller's --rate (Hz), --speed (% of the datasheet speeds) or --cnt (0..100) outside
+    what it runs."""
+    parse.in_range(rate_hz, "--rate", *STATE_RATE_HZ, "Hz")
+    parse.in_range(speed_pct, "--speed", 0.0, 100.0, "%", low_open=True)
+    if cnt is not None:
+        parse.whole_in_range(cnt, "--cnt", 0, 100, "(CNT)")
+
+
+def start_inside_limits(J0: np.ndarray, robot) -> np.ndarray:
+    """The power-on joints of --start, refused when they break one of the robot's limits."""
+    broken = robot.limits.violations(J0)
+    if broken:
+        raise InputError(f"--start breaks a limit: {broken[0]}")
+    return J0
+
+
 @contextlib.contextmanager
 def _until_signal():
     """An event set by SIGINT or SIGTERM while the block runs (the previous handlers come back after it)."""
@@ -99,43 +107,33 @@ def _until_signal():
 
 
 @app.command("serve")
-@_fails_cleanly
+@exits_cleanly(refused=TWIN_SAYS_NO)
 def serve(
     host: str = typer.Option("127.0.0.1", "--host", help="address to bind (loopback unless told otherwise)"),
     state_port: int = StatePortOpt,
     relay_port: int = RelayPortOpt,
-    rate: float = typer.Option(40.0, "--rate", help="state rate, Hz (ros_state runs about 40)"),
+    rate: float = typer.Option(DEFAULT_STATE_RATE_HZ, "--rate", help="state rate, Hz (ros_state runs about 40)"),
     robot: Optional[str] = RobotOpt,
     cell: Optional[str] = CellOpt,
-    start: str = typer.Option("0,0,0,0,0,0", "--start", help="joints at power-on J1,..,J6 (deg)"),
-    speed: float = typer.Option(20.0, "--speed", help="R[1]: J speed of a point with velocity 0, %"),
+    start: str = typer.Option(DEFAULT_START_DEG, "--start", help="joints at power-on J1,..,J6 (deg)"),
+    speed: float = typer.Option(DEFAULT_SPEED_PCT, "--speed", help="R[1]: J speed of a point with velocity 0, %"),
     cnt: int = typer.Option(50, "--cnt", help="R[2]: CNT of every point"),
     dds: bool = typer.Option(False, "--dds", help="also bridge it to ROS 2 topics over DDS (read-only; see twin up)"),
 ):
     """A virtual R-30iA: ros_state and ros_relay on the wire, armtwin's dynamics in real time behind it."""
     from armtwin.twin.virtual_controller import VirtualController
 
+    virtual_settings(rate, speed, cnt)
     if dds:
         from armtwin.cli.middleware import _parts, run_stack
 
         parts = _parts(True, None, state_port, relay_port, rate, start, False, speed, True, False, "", False, 0, host,
                        robot, cell)
-        if not 0 <= cnt <= 100:
-            raise InputError(f"--cnt must be in 0..100, got {cnt}")
         parts.cnt = cnt
         return run_stack(parts)
 
-    if not (np.isfinite(rate) and 1.0 <= rate <= 1000.0):
-        raise InputError(f"--rate must be in [1, 1000] Hz, got {rate}")
-    if not (np.isfinite(speed) and 0 < speed <= 100):
-        raise InputError(f"--speed must be in (0, 100] %, got {speed}")
-    if not 0 <= cnt <= 100:
-        raise InputError(f"--cnt must be in 0..100, got {cnt}")
     _, model, tool, dyn = _models(robot, cell)
-    J0 = parse.joints_deg(start, "--start")
-    broken = model.limits.violations(J0)
-    if broken:
-        raise InputError(f"--start breaks a limit: {broken[0]}")
+    J0 = start_inside_limits(parse.joints_deg(start, "--start"), model)
     sys.setswitchinterval(SWITCH_INTERVAL_S)
     vc = VirtualController(model, dyn, J0, host, _port(state_port, "--state-port"), _port(relay_port, "--relay-port"),
                            rate, speed, cnt)
@@ -143,14 +141,28 @@ def serve(
         vc.start()
         print(f"ready: ros_state on {host}:{vc.state_port}, ros_relay on {host}:{vc.relay_port}, {rate:g} Hz, "
               f"{model.name}, J R[1]={speed:g}% CNT R[2]={cnt}", flush=True)
-        while not done.wait(0.2):
+        while not done.wait(SIGNAL_POLL_S):
             pass
         vc.stop()
     print("stopped", flush=True)
 
 
+@dataclass(frozen=True)
+class Connected:
+    """What `twin connect` saw: the latest joints (deg), the state rate (Hz), the controller's STATUS fields (None
+    before the first), when the first sample came (s, session clock)."""
+
+    joints_deg: tuple[float, ...]
+    rate_hz: float
+    status: dict[str, int] | None
+    first_sample_s: float
+
+    def as_dict(self) -> dict:
+        return {**asdict(self), "joints_deg": list(self.joints_deg)}
+
+
 @app.command("connect")
-@_fails_cleanly
+@exits_cleanly(refused=TWIN_SAYS_NO)
 def connect(host: str = HostOpt, state_port: int = StatePortOpt, relay_port: int = RelayPortOpt,
             seconds: float = typer.Option(1.0, "--seconds", help="how long to listen, s"), as_json: bool = JsonOpt,
             dds: bool = typer.Option(False, "--dds", help="bridge the link to ROS 2 topics over DDS until stopped "
@@ -161,25 +173,24 @@ def connect(host: str = HostOpt, state_port: int = StatePortOpt, relay_port: int
     if dds:
         from armtwin.cli.middleware import _parts, run_stack
 
-        return run_stack(_parts(False, host, state_port, relay_port, 40.0, "0,0,0,0,0,0", False, 20.0, True, False, "",
-                                False, 0, host, None, None))
+        return run_stack(_parts(False, host, state_port, relay_port, DEFAULT_STATE_RATE_HZ, DEFAULT_START_DEG, False,
+                                DEFAULT_SPEED_PCT, True, False, "", False, 0, host, None, None))
 
     with Session(host, _port(state_port, "--state-port")) as session:
-        first = session.wait_for_state(2.0)
+        first = session.wait_for_state(FIRST_STATE_TIMEOUT_S)
         RelayLink(host, _port(relay_port, "--relay-port")).close()
         time.sleep(max(0.0, seconds))
         summary = session.summary(seconds)
         latest, status = session.stream.latest, session.stream.status
-    result = {"joints_deg": np.degrees(latest.J).tolist(), "rate_hz": summary.rate_hz,
-              "status": None if status is None else {k: v for k, v in asdict(status).items()
-                                                     if k not in ("comm_type", "reply_code")},
-              "first_sample_s": first.t_s}
+    result = Connected(tuple(np.degrees(latest.J).tolist()), summary.rate_hz,
+                       None if status is None else {k: v for k, v in asdict(status).items()
+                                                    if k not in ("comm_type", "reply_code")}, first.t_s)
     if as_json:
-        print(json.dumps(result))
+        print(json.dumps(result.as_dict()))
         return
-    out.print(f"connected to {host}: state {state_port}, relay {relay_port}; {summary.rate_hz:.1f} Hz")
-    out.print("joints (deg): " + " ".join(f"{v:.3f}" for v in result["joints_deg"]), highlight=False)
-    out.print(f"status: {result['status'] or 'none received yet'}", highlight=False)
+    out.print(f"connected to {host}: state {state_port}, relay {relay_port}; {result.rate_hz:.1f} Hz")
+    out.print("joints (deg): " + " ".join(f"{v:.3f}" for v in result.joints_deg), highlight=False)
+    out.print(f"status: {result.status or 'none received yet'}", highlight=False)
 
 
 def _recorder(db: Path, meta: dict, robot, tool, dyn):
@@ -197,7 +208,7 @@ def _meta(cell, robot, tool, host, state_port, relay_port) -> dict:
 
 
 @app.command("record")
-@_fails_cleanly
+@exits_cleanly(refused=TWIN_SAYS_NO)
 def record(host: str = HostOpt, state_port: int = StatePortOpt, relay_port: int = RelayPortOpt,
            seconds: float = typer.Option(10.0, "--seconds", help="how long to record, s"),
            db: Path = typer.Option(..., "--db", help="SQLite file to write (appended to when it exists)"),
@@ -256,7 +267,7 @@ def _execute(host, state_port, relay_port, robot, cell, db, points_of, speed, al
                                                  model, tool, dyn)
     with Session(host, _port(state_port, "--state-port"), recorder) as session:
         gate = _gate(model, tool, allow_motion, session.watchdog, max_speed, max_step, keep_out, rules)
-        points = points_of(session.wait_for_state(2.0).J)
+        points = points_of(session.wait_for_state(FIRST_STATE_TIMEOUT_S).J)
         relay = RelayLink(host, _port(relay_port, "--relay-port"))
         try:
             return execute(session, relay, gate, model, tool, points, speed, recorder)
@@ -278,13 +289,13 @@ def _print_result(result, as_json: bool):
                   f"{result.points} point(s); joints (deg) {' '.join(f'{v:.3f}' for v in result.joints_deg)}; "
                   f"largest deviation from the model {result.max_deviation_deg:.3f} deg", highlight=False)
     if not result.reached:
-        raise typer.Exit(EXIT_NO)
+        raise typer.Exit(EXIT_REFUSED)
 
 
 @app.command("move")
-@_fails_cleanly
+@exits_cleanly(refused=TWIN_SAYS_NO)
 def move(to: str = typer.Option(..., "--to", help="target joints J1,..,J6 (deg)"),
-         speed: float = typer.Option(20.0, "--speed", help="J speed, % of the datasheet speeds"),
+         speed: float = typer.Option(DEFAULT_SPEED_PCT, "--speed", help="J speed, % of the datasheet speeds"),
          allow_motion: bool = AllowOpt, host: str = HostOpt, state_port: int = StatePortOpt,
          relay_port: int = RelayPortOpt, robot: Optional[str] = RobotOpt, cell: Optional[str] = CellOpt,
          db: Optional[Path] = DbOpt, max_speed: float = MaxSpeedOpt, max_step: float = MaxStepOpt,
@@ -297,11 +308,11 @@ def move(to: str = typer.Option(..., "--to", help="target joints J1,..,J6 (deg)"
 
 
 @app.command("run")
-@_fails_cleanly
+@exits_cleanly(refused=TWIN_SAYS_NO)
 def run(program: Path = typer.Argument(..., help="a TP program (.LS)"),
         io: Optional[Path] = typer.Option(None, "--io", help="I/O script (TOML) for the program's WAITs"),
         step: float = typer.Option(0.5, "--step", help="s between the points sampled from the planned motion"),
-        speed: float = typer.Option(20.0, "--speed", help="J speed of every point, %"),
+        speed: float = typer.Option(DEFAULT_SPEED_PCT, "--speed", help="J speed of every point, %"),
         allow_motion: bool = AllowOpt, host: str = HostOpt, state_port: int = StatePortOpt,
         relay_port: int = RelayPortOpt, robot: Optional[str] = RobotOpt, cell: Optional[str] = CellOpt,
         db: Optional[Path] = DbOpt, max_speed: float = MaxSpeedOpt, max_step: float = MaxStepOpt,
@@ -319,7 +330,7 @@ def run(program: Path = typer.Argument(..., help="a TP program (.LS)"),
 
 
 @app.command("report")
-@_fails_cleanly
+@exits_cleanly(refused=TWIN_SAYS_NO)
 def report(file: Path = typer.Argument(..., help="a log written by twin record/move/run --db"),
            output: Path = typer.Option(Path("out"), "--out", help="folder for the PNGs and twin_report.html")):
     """Measured against the model: PNG figures and one self-contained HTML page."""
