@@ -15,6 +15,7 @@ import numpy as np
 
 from armtwin.cell.geometry import CellGeometry, parse_geometry
 from armtwin.cell.line import LineSpec, parse_line
+from armtwin.cell.payloads import PayloadSchedule, parse_payloads
 from armtwin.cell.stations import Station, parse_stations, validate_obstacle_stations
 from armtwin.cell.thermal import ThermalModel, parse_thermal
 from armtwin.conventions import xyzwpr_to_pose
@@ -66,6 +67,7 @@ class Cell:
     line: LineSpec | None = None
     geometry: CellGeometry = field(default_factory=CellGeometry)
     stations: tuple[Station, ...] = ()
+    payloads: dict[int, PayloadSchedule] = field(default_factory=dict)  # PAYLOAD[n] schedules (cell/payloads.py)
 
     def station(self, name: str) -> Station:
         for s in self.stations:
@@ -141,4 +143,4 @@ def parse_cell(text: str, source: str = "<cell>", folder: Path | None = None) ->
                 charge_kg=charge_kg,
                 charge_accel_limit=f.number(charge, "charge.accel_limit_m_s2", positive=True),
                 positions=positions, transfer=spec, source=source, geometry=geometry, stations=stations,
-                thermal=thermal, line=line)
+                thermal=thermal, line=line, payloads=parse_payloads(f, data))

@@ -151,7 +151,9 @@ def run_program(path: Path, cell_name: str | None = None, io_path: Path | None =
                 controller: str = "workspace", cycles: int = 1, wait_timeout: float = 60.0,
                 breakpoints: tuple[int, ...] = (), max_time: float = 3600.0, robot_name: str | None = None,
                 robot: RobotModel | None = None, geometry: bool = True) -> Run:
-    """Run a program on the virtual controller; in dynamic mode the cycle is then simulated closed-loop.
+    """Run a program on the virtual controller; in dynamic mode the cycle is then simulated closed-loop, the
+    plant and the control law's model carrying the cell's PAYLOAD[n] schedule from when the program selects it
+    (before that, the tool and the cell's charge; an undefined schedule stops the run at its line).
     `breakpoints` are the pendant line numbers of the main program; `max_time` caps the simulated time;
     `robot` replaces the resolved robot model (for example with other inertials). With `geometry` (and a cell
     that has some) every motion is judged against the cell: at the first line that collides, passes closer than
@@ -160,7 +162,9 @@ def run_program(path: Path, cell_name: str | None = None, io_path: Path | None =
     from armtwin.control import CONTROLLERS, second_order_gains
     from armtwin.dynamics import Payload, build_dynamics
     from armtwin.errors import InputError
-    from armtwin.simulation import joint_reference, metrics, simulate
+    from armtwin.simulation import joint_reference, metrics
+    from armtwin.cell.payloads import plant_changes
+    from armtwin.simulation.schedule import simulate_changes
     from armtwin.tp.interpreter import IOScript, VirtualController
 
     if mode not in ("kinematic", "dynamic"):
@@ -169,7 +173,9 @@ def run_program(path: Path, cell_name: str | None = None, io_path: Path | None =
     robot, frames, cell = setting.robot if robot is None else robot, setting.frames, setting.cell
     program = parse_file(path)
     io = IOScript.load(io_path) if io_path is not None else IOScript()
-    vc = VirtualController(program, robot, frames, io, folder=Path(path).parent, wait_timeout=wait_timeout)
+    schedules = cell.payloads if cell is not None else {}
+    vc = VirtualController(program, robot, frames, io, folder=Path(path).parent, wait_timeout=wait_timeout,
+                           payload_schedules=frozenset(schedules) if mode == "dynamic" else None)
     vc.break_at(breakpoints)
     J0 = vc.J.copy()
     trace = vc.run(cycles=cycles, max_time=max_time)
@@ -203,14 +209,12 @@ def run_program(path: Path, cell_name: str | None = None, io_path: Path | None =
     if mode == "dynamic":
         if controller not in CONTROLLERS:
             raise InputError(f"unknown controller {controller!r}; choose from {', '.join(CONTROLLERS)}")
-        schedules = sorted({n for _, n in vc.payloads})
-        if len(schedules) > 1:
-            changes = ", ".join(f"PAYLOAD[{n}] at {t:.2f} s" for t, n in vc.payloads)
-            raise InputError(f"{program.name} switches payload schedules during the run ({changes}); the dynamic "
-                             "simulation holds one payload (the cell's charge) for the whole run: run it in kinematic "
-                             "mode or split the program where the payload changes")
         plant = build_dynamics(robot, tool, Payload.at_tcp(cell.charge_kg if cell is not None else 0.0, tool))
-        log = simulate(plant, CONTROLLERS[controller](plant, second_order_gains(12.0)), reference)
+        changes = plant_changes(plant, schedules, vc.payloads,
+                                lambda dyn: CONTROLLERS[controller](dyn, second_order_gains(12.0)))
+        log = simulate_changes(changes, reference)
+        summary["payloads"] = [{"t_s": c.t_s, "number": n, "mass_kg": c.plant.payload.mass}
+                               for c, (_, n) in zip(changes[1:], vc.payloads)]
         summary.update({k: v for k, v in metrics(log).items() if k not in ("settle_time_s", "overshoot_mm")})
         summary["controller"] = controller
         error = np.linalg.norm(log.position_error, axis=1) * 1000.0

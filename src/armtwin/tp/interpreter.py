@@ -8,7 +8,8 @@
   (tp/io_script.py). A WAIT nothing can satisfy ends after `wait_timeout` with a Deadlock that says why.
 - Motion through tp/motion.py: active UFRAME_NUM/UTOOL_NUM, UFRAME[n]=/UTOOL[n]= set by the program, INC,
   Offset, time-based speeds, OVERRIDE, FINE/CNT blending; anything it cannot run faithfully stops the run
-  with a ProgramFault naming the line. PAYLOAD[n] selections are recorded with their times.
+  with a ProgramFault naming the line. PAYLOAD[n] selections are recorded with their times; given the
+  schedules the cell defines, selecting another is a ProgramFault naming the line.
 - Every executed line is traced with its start and end time; breakpoints stop before a line, `step` runs one.
 """
 
@@ -90,7 +91,7 @@ class VirtualController:
 
     def __init__(self, program: Program, robot: RobotModel, frames: Frames, io: IOScript = IOScript(),
                  folder: Path | None = None, wait_timeout: float = 60.0, rate_hz: float = 1000.0,
-                 J_start: np.ndarray | None = None):
+                 J_start: np.ndarray | None = None, payload_schedules: frozenset[int] | None = None):
         if wait_timeout <= 0:
             raise InputError(f"the WAIT timeout must be positive, got {wait_timeout} s")
         self.robot, self.io_script = robot, io
@@ -103,6 +104,7 @@ class VirtualController:
         self.events: list[tuple[float, int, tuple[str, int, float]]] = []
         self._event_count = 0
         self.payload, self.override = None, 100.0
+        self.payload_schedules = payload_schedules  # the PAYLOAD[n] a program may select (None: not judged)
         self.payloads: list[tuple[float, int]] = []  # (time s, PAYLOAD[n]) as the program selects them
         self.offset_condition: ti.Ref | None = None
         self.trace: list[TraceEntry] = []
@@ -327,8 +329,13 @@ class VirtualController:
         elif isinstance(op, ti.FrameSet):
             self._frame_set(op)
         elif isinstance(op, ti.PayloadSelect):
-            self.payload = int(regs.number(op.index))
-            self.payloads.append((self.time, self.payload))
+            n = int(regs.number(op.index))
+            if self.payload_schedules is not None and n not in self.payload_schedules:
+                defined = ", ".join(f"PAYLOAD[{k}]" for k in sorted(self.payload_schedules)) or "none"
+                raise ProgramFault(f"PAYLOAD[{n}] is not defined in this cell (defined: {defined}; a [[payload]] "
+                                   "table of the cell file defines one)")
+            self.payload = n
+            self.payloads.append((self.time, n))
         elif isinstance(op, ti.Override):
             value = regs.number(op.value)
             if not 0 < value <= 100:
