@@ -253,21 +253,29 @@ def test_a_palletizing_program_with_its_appl_block_parses_and_round_trips():
     assert "P [1,1,1]{" in "\n".join(program.appl) and write(program) == text
 
 
-def test_the_export_search_keeps_the_fastest_program_that_keeps_the_charge_limit():
-    from armtwin.cell import load_cell
-    from armtwin.cell.transfer import plan_hot_transfer
-    from armtwin.tp.export import fastest_program
+def test_tp_export_reproduces_the_plan_within_5_percent_keeping_the_charge_limit(tmp_path):
+    """`tp export` then `tp run` on its file, as a user would: the run takes the planned time within 5 % (its JSON
+    says by how much, and which FANUC semantics shape it), and the charge's acceleration, recomputed from the
+    run's TCP positions by finite differences (not by the dynamics' classical acceleration), keeps the limit."""
+    import json
 
-    cell = load_cell()
-    plan = plan_hot_transfer(cell)
-    robot = load_robot(cell.robot)
-    limit = plan.summary["payload_accel_limit"]
-    found = fastest_program("TRANSFER", robot, robot.tool(cell.tool), plan.optimal, plan.dyn, limit,
-                            steps_s=(0.3, 0.6), cnts=(100, 50))
-    assert [(c.step_s, c.cnt) for c in found.tried] == [(0.3, 100), (0.6, 100), (0.3, 50), (0.6, 50)]
-    kept = [c for c in found.tried if c.peak_payload_accel <= limit * 1.001]
-    fastest = min(kept, key=lambda c: c.run_s)
-    assert (found.best_step_s, found.best_cnt, found.best.run_s) == (fastest.step_s, fastest.cnt, fastest.run_s)
-    assert found.best.peak_payload_accel <= limit * 1.001
-    cnt = {ins.op.termination.value.value for ins in found.best.program.instructions[4:-1]}
-    assert cnt == {float(found.best_cnt)}  # the program carries the CNT value searched
+    from typer.testing import CliRunner
+
+    from armtwin.cell.programs import run_program
+    from armtwin.cli.main import app
+
+    path = tmp_path / "TRANSFER.LS"
+    result = CliRunner().invoke(app, ["tp", "export", "-o", str(path), "--json"])
+    assert result.exit_code == 0, result.output
+    figures = json.loads(result.stdout)
+    assert figures["keeps_limit"] and figures["peak_payload_accel_m_s2"] <= 5.0 * 1.001
+    assert figures["within_5_percent"] and 0.0 < figures["gap_percent"] <= 5.0 and figures["limited_by"] is None
+    assert any("0.3 s" in s and "LinearSpeed.accel_time" in s for s in figures["semantics"])
+    run = run_program(path)  # the thesis cell: its geometry judges the run
+    assert run.cycle_time_s == pytest.approx(figures["run_s"], abs=2e-3)
+    assert run.cycle_time_s <= 1.05 * figures["planned_s"] and run.summary["collisions"] == []
+    robot = load_robot()
+    p = fk(robot, run.reference.J, robot.tool("gripper"))[:, :3, 3]
+    accel = np.linalg.norm(np.diff(p, 2, axis=0), axis=1) / run.reference.dt ** 2
+    assert accel.max() <= 5.0 * 1.01
+    assert CliRunner().invoke(app, ["tp", "export", "--json"]).exit_code == 2  # --json needs -o for the program

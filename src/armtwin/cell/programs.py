@@ -183,7 +183,8 @@ def run_program(path: Path, cell_name: str | None = None, io_path: Path | None =
     verdicts = _cell_verdicts(cell, trace, vc.motions, J0) if judged else []
     if verdicts:
         stop = min(verdicts, key=lambda v: v.t_s)
-        last = next(i for i, e in enumerate(trace) if e.line == stop.line and e.start <= stop.t_s <= e.end + 1e-9)
+        last = next((i for i, e in enumerate(trace) if e.line == stop.line and e.start <= stop.t_s <= e.end + 1e-9),
+                    next((i for i, e in enumerate(trace) if e.start <= stop.t_s <= e.end + 1e-9), len(trace) - 1))
         trace = trace[:last + 1]
     tool = frames.utools[frames.utool]
     t, J, J_dot, J_ddot = joint_timeline(vc.motions, max(vc.time, 0.01), J0)  # a few samples when no time passes

@@ -754,49 +754,49 @@ def tp_run(
 @fails_cleanly
 def tp_export(
     name: str = typer.Option("TRANSFER", "--name", help="program name"),
-    step: float = typer.Option(0.3, "--step", help=f"seconds between exported points (0.3 s: the ramp time of an L move; {MIN_EXPORT_STEP_S:g} to {MAX_PLAN_S:g})"),
+    step: Optional[float] = typer.Option(None, "--step", help=f"seconds between exported points, each speed fitted to the plan ({MIN_EXPORT_STEP_S:g} to {MAX_PLAN_S:g}); default: the fastest program that keeps the charge limit"),
+    max_deviation: Optional[float] = typer.Option(None, "--max-deviation", help="mm the run may stray from the planned path (default: any)"),
     output: Optional[Path] = typer.Option(None, "-o", "--output", help="file to write (default: stdout)"),
-    search: bool = typer.Option(False, "--search", help="try every --step from 0.15 to 0.6 s with CNT100 and CNT75, export the fastest that keeps the charge limit, print the table"),
+    as_json: bool = typer.Option(False, "--json", help="print the export's figures as one JSON object (the program goes to -o)"),
 ):
-    """Write the planned hot transfer (armtwin plan transfer) as a TP program: L moves at the planned TCP
-    speed, CNT100, the last FINE, CONFIG from the IK branch of every point."""
+    """Write the planned hot transfer (armtwin plan transfer) as a TP program of L moves, CNT100, the last FINE,
+    CONFIG from the IK branch of every point: the fastest that keeps the charge limit, or --step apart."""
     from armtwin.cell import load_cell
     from armtwin.cell.transfer import plan_hot_transfer
-    from armtwin.tp.export import trajectory_program
+    from armtwin.tp.export import SEMANTICS, reproduce_plan, trajectory_program
     from armtwin.tp.write import write
 
-    parse.in_range(step, "--step", MIN_EXPORT_STEP_S, MAX_PLAN_S, "s")
+    if step is not None:
+        parse.in_range(step, "--step", MIN_EXPORT_STEP_S, MAX_PLAN_S, "s")
+    if max_deviation is not None:
+        parse.in_range(max_deviation, "--max-deviation", 0.0, 10000.0, "mm", low_open=True)
+    if as_json and output is None:
+        raise InputError("--json prints the export's figures: give -o FILE for the program")
     cell = load_cell()
     plan = plan_hot_transfer(cell)
     robot = load_robot(cell.robot)
-    if search:
-        from armtwin.tp.export import fastest_program
-
-        found = fastest_program(name, robot, robot.tool(cell.tool), plan.optimal, plan.dyn,
-                                plan.summary["payload_accel_limit"])
-        table = compact_table("exported programs tried")
-        for column in ("step s", "CNT", "run s", "vs plan", "charge peak m/s²"):
-            table.add_column(column, justify="right")
-        for c in found.tried:
-            table.add_row(f"{c.step_s:g}", str(c.cnt), f"{c.run_s:.3f}", f"{100.0 * (c.run_s / plan.optimal.duration - 1.0):+.1f} %",
-                          f"{c.peak_payload_accel:.2f}")
-        err.print(table)
-        err.print(f"fastest that keeps the charge limit: --step {found.best_step_s:g} with CNT{found.best_cnt}", markup=False)
-        exported = found.best
+    limit = plan.summary["payload_accel_limit"]
+    if step is None:
+        exported = reproduce_plan(name, robot, robot.tool(cell.tool), plan.optimal, plan.dyn, limit, max_deviation)
     else:
-        exported = trajectory_program(name, robot, robot.tool(cell.tool), plan.optimal, step, plan.dyn,
-                                      plan.summary["payload_accel_limit"])
+        exported = trajectory_program(name, robot, robot.tool(cell.tool), plan.optimal, step, plan.dyn, limit)
     text = write(exported.program)
     if output is None:
         sys.stdout.write(text)
     else:
         output.write_text(text, encoding="latin-1")
         err.print(f"wrote {output}")
+    if as_json:
+        print(json.dumps(exported.as_dict()))
+        return
     err.print(f"planned {exported.planned_s:.3f} s; the program runs {exported.run_s:.3f} s on the virtual controller "
-              f"({100.0 * (exported.run_s / exported.planned_s - 1.0):+.1f} %), charge peak "
-              f"{exported.peak_payload_accel:.2f} of {exported.payload_accel_limit:g} m/s²", markup=False)
+              f"({exported.gap_percent:+.1f} %), charge peak {exported.peak_payload_accel:.2f} of {limit:g} m/s², "
+              f"{len(exported.program.positions) - 1} moves {exported.step_s:.3f} s apart, the path strays up to "
+              f"{exported.path_deviation_mm:.1f} mm from the plan's", markup=False)
     if exported.limited_by:
         err.print(f"note: {exported.limited_by}", markup=False, soft_wrap=True)
+    for line in SEMANTICS:
+        err.print(f"semantics: {line}", markup=False, soft_wrap=True)
 
 
 def _geometry_table(model: RobotModel) -> Table:

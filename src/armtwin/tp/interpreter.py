@@ -224,17 +224,24 @@ class VirtualController:
         return current_position(self.robot, self.J, self.frames, what)
 
     def _first_joints(self, program: Program) -> np.ndarray:
-        """Where the arm stands before the run: the first move's target if it is absolute, else zeros."""
+        """Where the arm stands before the run: the first move's target if it is absolute (in the frames that
+        UFRAME_NUM=n / UTOOL_NUM=n lines before it select), else zeros."""
+        frames = FrameState(dict(self.frames.uframes), dict(self.frames.utools), self.frames.uframe, self.frames.utool)
         for ins in program.instructions:
             op = ins.op
+            if isinstance(op, ti.FrameSelect) and isinstance(op.value, ti.Number):
+                if op.frame == "UFRAME":
+                    frames.uframe = int(op.value.value)
+                else:
+                    frames.utool = int(op.value.value)
             if isinstance(op, ti.Motion):
                 ref = op.targets[-1]
                 if op.option("INC") or ref.kind != "P":
                     return np.zeros(6)
                 try:
-                    pos = read_target(ref, program, self.regs, self.frames)
-                    target = to_target(pos, self.frames)
-                    return solve(self.robot, target, np.zeros(6), self.frames.tool())
+                    pos = read_target(ref, program, self.regs, frames)
+                    target = to_target(pos, frames)
+                    return solve(self.robot, target, np.zeros(6), frames.tool())
                 except ProgramFault:
                     return np.zeros(6)
         return np.zeros(6)
