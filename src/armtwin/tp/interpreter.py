@@ -8,7 +8,8 @@
   (tp/io_script.py). A WAIT nothing can satisfy ends after `wait_timeout` with a Deadlock that says why.
 - Motion through tp/motion.py: active UFRAME_NUM/UTOOL_NUM, UFRAME[n]=/UTOOL[n]= set by the program, INC,
   Offset, time-based speeds, OVERRIDE, FINE/CNT blending; anything it cannot run faithfully stops the run
-  with a ProgramFault naming the line. PAYLOAD[n] selections are recorded with their times.
+  with a ProgramFault naming the line. PAYLOAD[n] selections are recorded with their times; given the
+  schedules the cell defines, selecting another is a ProgramFault naming the line.
 - Every executed line is traced with its start and end time; breakpoints stop before a line, `step` runs one.
 """
 
@@ -90,7 +91,7 @@ class VirtualController:
 
     def __init__(self, program: Program, robot: RobotModel, frames: Frames, io: IOScript = IOScript(),
                  folder: Path | None = None, wait_timeout: float = 60.0, rate_hz: float = 1000.0,
-                 J_start: np.ndarray | None = None):
+                 J_start: np.ndarray | None = None, payload_schedules: frozenset[int] | None = None):
         if wait_timeout <= 0:
             raise InputError(f"the WAIT timeout must be positive, got {wait_timeout} s")
         self.robot, self.io_script = robot, io
@@ -103,6 +104,7 @@ class VirtualController:
         self.events: list[tuple[float, int, tuple[str, int, float]]] = []
         self._event_count = 0
         self.payload, self.override = None, 100.0
+        self.payload_schedules = payload_schedules  # the PAYLOAD[n] a program may select (None: not judged)
         self.payloads: list[tuple[float, int]] = []  # (time s, PAYLOAD[n]) as the program selects them
         self.offset_condition: ti.Ref | None = None
         self.trace: list[TraceEntry] = []
@@ -222,17 +224,24 @@ class VirtualController:
         return current_position(self.robot, self.J, self.frames, what)
 
     def _first_joints(self, program: Program) -> np.ndarray:
-        """Where the arm stands before the run: the first move's target if it is absolute, else zeros."""
+        """Where the arm stands before the run: the first move's target if it is absolute (in the frames that
+        UFRAME_NUM=n / UTOOL_NUM=n lines before it select), else zeros."""
+        frames = FrameState(dict(self.frames.uframes), dict(self.frames.utools), self.frames.uframe, self.frames.utool)
         for ins in program.instructions:
             op = ins.op
+            if isinstance(op, ti.FrameSelect) and isinstance(op.value, ti.Number):
+                if op.frame == "UFRAME":
+                    frames.uframe = int(op.value.value)
+                else:
+                    frames.utool = int(op.value.value)
             if isinstance(op, ti.Motion):
                 ref = op.targets[-1]
                 if op.option("INC") or ref.kind != "P":
                     return np.zeros(6)
                 try:
-                    pos = read_target(ref, program, self.regs, self.frames)
-                    target = to_target(pos, self.frames)
-                    return solve(self.robot, target, np.zeros(6), self.frames.tool())
+                    pos = read_target(ref, program, self.regs, frames)
+                    target = to_target(pos, frames)
+                    return solve(self.robot, target, np.zeros(6), frames.tool())
                 except ProgramFault:
                     return np.zeros(6)
         return np.zeros(6)
@@ -327,8 +336,13 @@ class VirtualController:
         elif isinstance(op, ti.FrameSet):
             self._frame_set(op)
         elif isinstance(op, ti.PayloadSelect):
-            self.payload = int(regs.number(op.index))
-            self.payloads.append((self.time, self.payload))
+            n = int(regs.number(op.index))
+            if self.payload_schedules is not None and n not in self.payload_schedules:
+                defined = ", ".join(f"PAYLOAD[{k}]" for k in sorted(self.payload_schedules)) or "none"
+                raise ProgramFault(f"PAYLOAD[{n}] is not defined in this cell (defined: {defined}; a [[payload]] "
+                                   "table of the cell file defines one)")
+            self.payload = n
+            self.payloads.append((self.time, n))
         elif isinstance(op, ti.Override):
             value = regs.number(op.value)
             if not 0 < value <= 100:
