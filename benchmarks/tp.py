@@ -27,7 +27,7 @@ from armtwin.cell import load_cell
 from armtwin.errors import ParseError
 from armtwin.tp import parse_text
 from armtwin.tp.check import check
-from armtwin.tp.parse import _classify, _layout, _shape_tree, _single_line, _template, grammar
+from armtwin.tp.parse import clear_caches, grammar
 from armtwin.cell.programs import cell_frames
 
 DEFAULT_CORPUS = Path(os.environ.get("ARMTWIN_SHARED", Path(__file__).resolve().parents[2] / "shared")) / "corpus" / "tp"
@@ -91,8 +91,7 @@ def main() -> int:
     grammar()
 
     def cold_parse():
-        for cache in (_shape_tree, _layout, _template, _classify, _single_line):
-            cache.cache_clear()
+        clear_caches()
         return parse_all(texts)
 
     def cold_parse_and_check():

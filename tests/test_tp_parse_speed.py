@@ -89,12 +89,25 @@ def test_via_moves_the_fast_path_takes_are_grammatical(options):
 def test_instructions_and_values_made_by_the_parser_equal_the_dataclasses():
     from dataclasses import fields
 
-    from armtwin.tp.ast import AxisValue, Instruction, read_axis_value, read_instruction
+    from armtwin.tp.ast import (AxisValue, Instruction, PositionGroup, PositionRecord, read_axis_value,
+                                read_instruction_from, read_position_group, read_position_record)
 
-    made = read_instruction("motion", "L P[1] 100mm/sec CNT100", 3, 4, 5, None, None, (), "x", " ", None)
-    built = Instruction("motion", "L P[1] 100mm/sec CNT100", 3, 4, 5, None, None, (), "x", close=" ")
+    prototype = dict(kind="motion", text="L P[1] 100mm/sec CNT100", build=None, continuation_at=5, logic=(),
+                     trailing="x", typed=None, close=" ", continued=None)
+    made = read_instruction_from(prototype, 3, 4, 5)
+    built = Instruction("motion", "L P[1] 100mm/sec CNT100", 3, 4, 5, None, 5, (), "x", close=" ")
     assert made == built and hash(made) == hash(built)
+    assert (made.line, made.col, made.number) == (3, 4, 5) and "line" not in prototype
     assert set(vars(made)) == {f.name for f in fields(Instruction)}
-    assert made != read_instruction("motion", "L P[1] 100mm/sec CNT100", 3, 4, 5, None, None, (), "", " ")
+    assert made != read_instruction_from(dict(prototype, trailing=""), 3, 4, 5)
+    other = read_instruction_from(prototype, 7, 1, None)
+    assert other == made and other.line == 7 and made.line == 3  # each instruction has its own fields
     value = read_axis_value("X", 1.5, "mm", "1.500")
     assert value == AxisValue("X", 1.5, "mm", "1.500") and set(vars(value)) == {f.name for f in fields(AxisValue)}
+    group = read_position_group(1, 2, None, "N U T, 0, 0, 0", (value,))
+    assert group == PositionGroup(1, 2, None, "N U T, 0, 0, 0", (value,))
+    assert set(vars(group)) == {f.name for f in fields(PositionGroup)}
+    record = read_position_record(4, "HOME", (group,), 12)
+    assert record == PositionRecord(4, "HOME", (group,), 12) and record.line == 12
+    assert record != read_position_record(4, "", (group,), 12)
+    assert set(vars(record)) == {f.name for f in fields(PositionRecord)}

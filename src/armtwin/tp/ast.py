@@ -67,17 +67,18 @@ class Instruction:
 
 
 _new = object.__new__
+_set = object.__setattr__
 
 
-def read_instruction(kind: str, text: str, line: int, col: int, number: int | None, build, continuation_at: int | None,
-                     logic: tuple, trailing: str, close: str | None, continued: str | None = None) -> Instruction:
-    """Instruction(kind, text, …) as the parser makes one per /MN line: every field set at once in the
-    instance's __dict__ (what the frozen dataclass's __init__ does one object.__setattr__ per field, at more
-    than twice the cost); equal to the Instruction of the same fields (tests/test_tp_parse_speed.py)."""
+def read_instruction_from(fields: dict, line: int, col: int, number: int | None) -> Instruction:
+    """The Instruction of `fields` (every field but line, col and number: what the parser keeps of a line it
+    has read before) at `line`, `col`, `number`: the fields set at once as the instance's __dict__ (the frozen
+    dataclass's __init__ sets them one object.__setattr__ at a time, at several times the cost); equal to the
+    Instruction of the same fields (tests/test_tp_parse_speed.py)."""
     ins = _new(Instruction)
-    ins.__dict__.update(kind=kind, text=text, line=line, col=col, number=number, build=build,
-                        continuation_at=continuation_at, logic=logic, trailing=trailing, typed=None, close=close,
-                        continued=continued)
+    d = fields.copy()
+    d["line"], d["col"], d["number"] = line, col, number
+    _set(ins, "__dict__", d)
     return ins
 
 
@@ -92,7 +93,7 @@ class AxisValue:
 
 
 def read_axis_value(name: str, value: float | None, unit: str, text: str) -> AxisValue:
-    """AxisValue(name, value, unit, text) with its fields set at once, as read_instruction (one per /POS value)."""
+    """AxisValue(name, value, unit, text) with its fields set at once, as read_instruction_from (one per /POS value)."""
     v = _new(AxisValue)
     v.__dict__.update(name=name, value=value, unit=unit, text=text)
     return v
@@ -131,6 +132,21 @@ class PositionRecord:
     comment: str
     groups: tuple[PositionGroup, ...]
     line: int = field(default=0, compare=False)
+
+
+def read_position_group(group: int, uf: int | None, ut: int | None, config: str | None,
+                        values: tuple[AxisValue, ...]) -> PositionGroup:
+    """PositionGroup(group, uf, ut, config, values) with its fields set at once, as read_axis_value."""
+    g = _new(PositionGroup)
+    g.__dict__.update(group=group, uf=uf, ut=ut, config=config, values=values)
+    return g
+
+
+def read_position_record(index: int, comment: str, groups: tuple[PositionGroup, ...], line: int) -> PositionRecord:
+    """PositionRecord(index, comment, groups, line) with its fields set at once, as read_axis_value."""
+    r = _new(PositionRecord)
+    r.__dict__.update(index=index, comment=comment, groups=groups, line=line)
+    return r
 
 
 @dataclass(frozen=True)

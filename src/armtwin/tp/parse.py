@@ -34,7 +34,9 @@ from armtwin.tp.ast import (
     PositionRecord,
     Program,
     read_axis_value,
-    read_instruction,
+    read_instruction_from,
+    read_position_group,
+    read_position_record,
 )
 
 SECTIONS = ("/PROG", "/ATTR", "/APPL", "/MN", "/POS", "/END")
@@ -185,13 +187,23 @@ def _fields(content: str, source: str, line: int, col: int) -> tuple:
 
 
 @lru_cache(maxsize=65536)
-def _single_line(body: str) -> tuple:
-    """(kind, text, offset of the text in `body`, tree builder, continuation column, text after ';', white space
-    before ';') of a one-line instruction `body` (what follows the line number's ':'), cached by the line."""
+def _single_line(body: str) -> tuple[dict, int, bool]:
+    """(the fields of its Instruction but line, col and number; offset of the text in `body`; whether a
+    point-logic block follows) of a one-line instruction `body` (what follows the line number's ':'), cached
+    by the line: programs repeat their lines (blank lines, WAIT, DO[n]=ON, moves to the same point)."""
     content, trailing = _body(body)
     kind, text, offset, build, at = _fields(content, "", 0, 0)
     close = content[len(content.rstrip()):] if content.strip() else None
-    return kind, text, offset, build, at, trailing, close
+    fields = dict(kind=kind, text=text, build=build, continuation_at=at, logic=(), trailing=trailing, typed=None,
+                  close=close, continued=None)
+    return fields, offset, kind.startswith("motion") and ("P-SPS" in text or "POINT_LOGIC" in text)
+
+
+def clear_caches() -> None:
+    """Forget every line, shape and /POS layout read so far (the grammar itself stays built): the next parse
+    is a cold one, as benchmarks/tp.py measures it."""
+    for cache in (_shape_tree, _classify, _single_line, _layout, _template):
+        cache.cache_clear()
 
 
 def parse_instruction(content: str, source: str = "<tp>", line: int = 0, col: int = 1) -> Instruction:
@@ -279,30 +291,43 @@ def _attributes(lines, start, stop, source) -> tuple[Attribute, ...]:
     return tuple(out)
 
 
+#: One /MN line: (indent, number, ':', text after it), or the whole line when it has no 'N:' (white space,
+#: the '------' that closes a point-logic block, or a wrong line). `[^\S\n]` is \s within one line.
+_MN_LINE = re.compile(r"^([^\S\n]*)(\d*)[^\S\n]*(:)(.*)$|^(.*)$", re.M)
+
+
 def _main(lines, start, stop, source) -> tuple[Instruction, ...]:
     out: list[Instruction] = []
     pending = None  # (number, text, line, col) of an instruction still waiting for its ';'
     split = continued = None  # where the instruction's text continues on the next line, in its canonical text
     logic: list[PointLogicLine] | None = None
-    for i in range(start, stop):
-        raw = lines[i]
-        stripped = raw.strip()
-        if not stripped:
-            continue
-        if logic is not None and stripped.startswith("------"):
-            out[-1] = _with_logic(out[-1], tuple(logic))
-            logic = None
-            continue
-        m = _LINE.match(raw)
-        if not m:
+    for i, (indent, number, colon, body, other) in enumerate(_MN_LINE.findall("\n".join(lines[start:stop])), start):
+        if not colon:  # no 'N:' prefix: white space, the end of a point-logic block, or a wrong line
+            stripped = other.strip()
+            if not stripped:
+                continue
+            if logic is not None and stripped.startswith("------"):
+                out[-1] = _with_logic(out[-1], tuple(logic))
+                logic = None
+                continue
             raise ParseError(source, i + 1, 1, "an /MN line must start with 'N:' (or ':')", stripped)
-        indent, number, body = m.groups()
         if logic is not None:
             if number and len(indent) + len(number) >= 6:
                 logic.append(PointLogicLine(int(number), _body(body)[0].lstrip()))
                 continue
             out[-1] = _with_logic(out[-1], tuple(logic))
             logic = None
+        if pending is None and ";" in body:  # the instruction is this one line: read as every equal line is read
+            try:
+                fields, lead, opens_logic = _single_line(body)
+            except ParseError:
+                _fields(_body(body)[0], source, i + 1, len(indent) + len(number) + 2)  # raises it again, located
+                raise
+            out.append(read_instruction_from(fields, i + 1, len(indent) + len(number) + 2 + lead,
+                                             int(number) if number else None))
+            if opens_logic:
+                logic = []
+            continue
         if pending is not None and not number:
             number0, text0, line0, col0 = pending
             if split is None and text0.strip():
@@ -318,23 +343,14 @@ def _main(lines, start, stop, source) -> tuple[Instruction, ...]:
         number0, text0, line0, col0 = pending
         if ";" not in text0:
             continue
-        if body is text0:  # the instruction is this one line: read as every equal line is read
-            try:
-                kind, text, lead, build, at, trailing, close = _single_line(body)
-            except ParseError:
-                _fields(_body(body)[0], source, line0, col0)  # raises it again with the file, line and column
-                raise
-            ins = read_instruction(kind, text, line0, col0 + lead, number0, build, at, (), trailing, close)
-        else:
-            content, trailing = _body(text0)
-            last = _body(body)[0]
-            kind, text, offset, build, at = _fields(content, source, line0, col0)
-            if split is not None and split < len(text):
-                at = split
-            ins = Instruction(kind, text, line0, offset, number0, build, at, (), trailing,
-                              close=last[len(last.rstrip()):] if last.strip() else None,
-                              continued=continued if at is not None else None)
-        out.append(ins)
+        content, trailing = _body(text0)
+        last = _body(body)[0]
+        kind, text, offset, build, at = _fields(content, source, line0, col0)
+        if split is not None and split < len(text):
+            at = split
+        out.append(Instruction(kind, text, line0, offset, number0, build, at, (), trailing,
+                               close=last[len(last.rstrip()):] if last.strip() else None,
+                               continued=continued if at is not None else None))
         pending = None
         if kind.startswith("motion") and ("P-SPS" in text or "POINT_LOGIC" in text):
             logic = []
@@ -458,15 +474,18 @@ def _placeholder(part: str) -> str:
     return "0"
 
 
-#: The common /POS record written out, read without the grammar: header, groups (UF, UT, CONFIG, values), end.
-#: It accepts a subset of what grammar.lark's pos_record accepts and reads the same values; any other record
-#: goes through the grammar.
-_FAST_HEAD = re.compile(r"P\[(\d+)(:[^\]\r\n]*)?\]\s*\{")
-_FAST_VALUE = r"(?:R?[XYZWPR]|[JE]\d+)\s*=\s*(?:-?(?:\d+\.?\d*|\.\d+)|\*+)\s*(?:mm|deg)"
-_FAST_GROUP = re.compile(r"\s*GP(\d+):\s*UF\s*:\s*(\d+|F)\s*,\s*UT\s*:\s*(\d+|F)\s*,\s*(?:CONFIG\s*:\s*'([^'\r\n]*)'\s*,?)?"
-                         rf"\s*((?:{_FAST_VALUE})(?:\s*,?\s*{_FAST_VALUE})*)?")
-_FAST_ITEM = re.compile(r"(R?[XYZWPR]|[JE]\d+)\s*=\s*(-?(?:\d+\.?\d*|\.\d+)|\*+)\s*(mm|deg)")
-_FAST_END = re.compile(r"\s*\}\s*;")
+#: The common /POS record written out, read without the grammar: header, groups (UF, UT, CONFIG), their values
+#: one by one (a ',' between two values is optional, as in the grammar), end. It accepts a subset of what
+#: grammar.lark's pos_record accepts (white space is space, tab, CR or LF: the grammar ignores no other) and
+#: reads the same values; any other record goes through the grammar.
+_W = r"[ \t\r\n]*"
+_FAST_HEAD = re.compile(rf"P\[(\d+)(:[^\]\r\n]*)?\]{_W}\{{")
+_FAST_GROUP = re.compile(rf"{_W}GP(\d+):{_W}UF{_W}:{_W}(\d+|F){_W},{_W}UT{_W}:{_W}(\d+|F){_W},"
+                         rf"(?:{_W}CONFIG{_W}:{_W}'([^'\r\n]*)'{_W},?)?")
+_FAST_VALUE = r"(R?[XYZWPR]|[JE]\d+)" + _W + "=" + _W + r"(-?(?:\d+\.?\d*|\.\d+)|\*+)" + _W + "(mm|deg)"
+_FAST_FIRST = re.compile(_W + _FAST_VALUE)
+_FAST_NEXT = re.compile(_W + ",?" + _W + _FAST_VALUE)
+_FAST_END = re.compile(rf"{_W}\}}{_W};")
 
 
 def _fast_record(text: str, row: int, seen: dict | None = None) -> PositionRecord | None:
@@ -474,48 +493,68 @@ def _fast_record(text: str, row: int, seen: dict | None = None) -> PositionRecor
     holds the values already read, by (name, text, unit): records repeat values (0.000 deg, 180.000 deg),
     and a value, immutable, is made once."""
     seen = {} if seen is None else seen
-    m = _FAST_HEAD.match(text)
-    if m is None:
+    head = _FAST_HEAD.match(text)
+    if head is None:
         return None
-    index, comment = int(m.group(1)), (m.group(2) or ":")[1:]
-    pos, groups = m.end(), []
-    while True:
-        g = _FAST_GROUP.match(text, pos)
-        if g is None or g.end() == pos:
-            break
-        n, uf, ut, config, values = g.groups()
+    pos, groups = head.end(), []
+    g = _FAST_GROUP.match(text, pos)
+    while g is not None:
+        n, uf, ut, config = g.groups()
         items = []
-        for item in _FAST_ITEM.findall(values or ""):
+        v = _FAST_FIRST.match(text, g.end())
+        pos = g.end()
+        while v is not None:
+            item = v.groups()
             value = seen.get(item)
             if value is None:
-                a, v, u = item
-                value = seen[item] = read_axis_value(a, None if v[0] == "*" else float(v), u, v)
+                a, t, u = item
+                value = seen[item] = read_axis_value(a, None if t[0] == "*" else float(t), u, t)
             items.append(value)
-        groups.append(PositionGroup(int(n), None if uf == "F" else int(uf), None if ut == "F" else int(ut), config,
-                                    tuple(items)))
-        pos = g.end()
+            pos = v.end()
+            v = _FAST_NEXT.match(text, pos)
+        groups.append(read_position_group(int(n), None if uf == "F" else int(uf), None if ut == "F" else int(ut),
+                                          config, tuple(items)))
+        g = _FAST_GROUP.match(text, pos)
     end = _FAST_END.match(text, pos)
     if end is None or end.end() != len(text):
         return None
-    return PositionRecord(index, comment, tuple(groups), row)
+    index, comment = head.groups()
+    return read_position_record(int(index), comment[1:] if comment else "", tuple(groups), row)
+
+
+def _record_error(text: str, row: int, source: str) -> ParseError:
+    """The error of a record the grammar refuses, at the line and column of the record as written where the
+    grammar stops (the record's layout, which the grammar read first, has other columns)."""
+    try:
+        grammar().parse(text, start="pos_record")
+    except UnexpectedInput as exc:
+        line, col = getattr(exc, "line", 1) or 1, getattr(exc, "column", 1) or 1
+        written = text.split("\n")[line - 1].replace("\t", " ")  # a column a character: the caret points right
+        return ParseError(source, row + line - 1, col, "not a /POS record armtwin knows", written)
+    return ParseError(source, row, 1, "not a /POS record armtwin knows", text.split("\n")[0])
 
 
 def _positions(lines, start, stop, source) -> tuple[PositionRecord, ...]:
     block = "\n".join(lines[start:stop])
     out = []
     row, counted, seen = start + 1, 0, {}
+    stray = None  # the first text between records: reported after the records, as a record's error comes first
     for m in _POS_RECORD.finditer(block):
+        if stray is None and not block[counted:m.start()].isspace() and m.start() > counted:
+            stray = counted
         row += block.count("\n", counted, m.start())
         counted = m.start()
         try:
             record = _fast_record(m.group(0), row, seen)
             out.append(record if record is not None else _record(m.group(0), row))
-        except UnexpectedInput as exc:
-            text = m.group(0).split("\n")[(getattr(exc, "line", 1) or 1) - 1].strip()
-            raise ParseError(source, row + (getattr(exc, "line", 1) or 1) - 1, getattr(exc, "column", 1) or 1,
-                             "not a /POS record armtwin knows", text) from None
-    rest = _POS_RECORD.sub("", block).strip()
-    if rest:
-        row = start + 1 + block[:block.find(rest[:20])].count("\n")
+        except UnexpectedInput:
+            raise _record_error(m.group(0), row, source) from None
+        row += block.count("\n", counted, m.end())
+        counted = m.end()
+    if stray is None and block[counted:].strip():
+        stray = counted
+    if stray is not None:
+        rest = block[stray:].lstrip()
+        row = start + 1 + block.count("\n", 0, len(block) - len(rest))
         raise ParseError(source, row, 1, "text in /POS outside any P[...]{...}; record", rest.split("\n")[0][:80])
     return tuple(out)

@@ -90,7 +90,7 @@ def write_instruction(ins: Instruction, number: int | None, unnumbered: tuple[st
         lines = [f"{head}{gap} ;"]
     elif ins.kind in (REMARK, COMMENTED, DASH_COMMENT):
         mark = {REMARK: "!", COMMENTED: "//", DASH_COMMENT: "--"}[ins.kind]
-        lines = [f"{head}{gap}{mark}{ins.text}{';' if ins.text.endswith(' ') else ' ;'}"]
+        lines = [f"{head}{gap}{mark}{ins.text}{';' if ins.text.endswith(' ') or ins.close == '' else ' ;'}"]
     elif ins.kind in ("select_case", "select_else"):
         lines = [f"{head}{CASE_INDENT}{ins.text}{(ins.close if ins.close is not None else ' ')};"]
     elif ins.kind.startswith("motion"):
