@@ -87,7 +87,8 @@ def main() -> int:
     texts = [f.read_bytes().decode("latin-1") for f in files]
     size = sum(len(t.encode("latin-1")) for t in texts)
     cell = load_cell()
-    robot, frames = load_robot(cell.robot), cell_frames(cell)
+    robot = load_robot(cell.robot)
+    frames = cell_frames(cell, robot)
     grammar()
 
     def cold_parse():

@@ -1,16 +1,31 @@
-"""The cell's whole cycle (cell/cycle.py): stations from the I/O script, the critical path, the charge."""
+"""The cell's whole cycle (cell/cycle.py): stations from the cell file, the critical path, the charge."""
+
+from importlib import resources
 
 import numpy as np
 import pytest
 
-from armtwin.cell.cycle import load_cell_io, run_cycle
-from armtwin.cell.programs import default_io_path
-from armtwin.errors import InputError
+from armtwin.cell import load_cell
+from armtwin.cell.cell_io import load_cell_io
+from armtwin.cell.collision import CellCollision
+from armtwin.cell.cycle import run_cycle
+from armtwin.cell.programs import default_io_path, resolve
+from armtwin.errors import InputError, RobotFileError
+
+CELL_TEXT = (resources.files("armtwin") / "cells" / "thesis_cell.toml").read_text(encoding="utf-8")
 
 
 @pytest.fixture(scope="module")
 def cycle():
-    return run_cycle()
+    return run_cycle(resolve())
+
+
+def _cell_with(tmp_path, old, new):
+    """A copy of the thesis cell file with one edit."""
+    assert old in CELL_TEXT
+    path = tmp_path / "cell.toml"
+    path.write_text(CELL_TEXT.replace(old, new, 1), encoding="utf-8")
+    return path
 
 
 def test_critical_path_is_contiguous_and_spans_the_cycle(cycle):
@@ -42,11 +57,33 @@ def _io_with(tmp_path, old, new):
     return path
 
 
-def test_a_longer_press_lengthens_the_cycle_a_slower_conveyor_does_not(cycle, tmp_path):
-    slower_press = run_cycle(io_path=_io_with(tmp_path, "after_s = 45.0", "after_s = 50.0"))
+def test_the_press_time_in_the_cell_file_sets_the_cycle_a_slower_conveyor_does_not(cycle, tmp_path):
+    slower_press = run_cycle(resolve(None, str(_cell_with(tmp_path, "form = 45.0", "form = 50.0"))))
     assert slower_press.cycle_time_s == pytest.approx(cycle.cycle_time_s + 5.0, abs=1e-6)
-    slower_conveyor = run_cycle(io_path=_io_with(tmp_path, "after_s = 8.0", "after_s = 12.0"))
+    forming = [a for a in slower_press.activities if (a.resource, a.name) == ("press", "forming")]
+    assert [a.duration_s for a in forming] == pytest.approx([50.0])
+    slower_conveyor = run_cycle(resolve(None, str(_cell_with(tmp_path, "carry = 8.0", "carry = 12.0"))))
     assert slower_conveyor.cycle_time_s == pytest.approx(cycle.cycle_time_s, abs=1e-9)
+    carrying = [a for a in slower_conveyor.activities if a.resource == "conveyor 3"]
+    assert [a.duration_s for a in carrying] == pytest.approx([12.0])
+
+
+def test_an_io_script_that_times_a_station_is_refused(tmp_path):
+    """The press's timing lives in the cell file: a script rule that drives its signals is refused, not merged."""
+    script = tmp_path / "io.toml"
+    script.write_text(default_io_path().read_text() + '\n[[rule]]\nwhen = "DI[101]=ON"\nthen = "DI[101]=OFF"\n'
+                      'after_s = 50.0\n', encoding="utf-8")
+    with pytest.raises(InputError, match=r"rule 1: sets DI\[101\], which the station press .* drives"):
+        load_cell_io(load_cell(), script)
+
+
+def test_station_timing_is_complete_and_used(tmp_path):
+    with pytest.raises(RobotFileError, match=r"station\[1\] \(press\)\.timing_s\.form: missing"):
+        resolve(None, str(_cell_with(tmp_path, "form = 45.0, ", "")))
+    with pytest.raises(RobotFileError, match=r"station\[2\] \(conveyor_3\)\.timing_s\.carry: used by no rule"):
+        resolve(None, str(_cell_with(tmp_path, 'signals = { run = "DO[107]", running = "DI[107]" }\n', "")))
+    with pytest.raises(RobotFileError, match=r"timing_s\.index: used by no rule.*no phase 'index'"):
+        resolve(None, str(_cell_with(tmp_path, "carry = 8.0", "carry = 8.0, index = 2.0")))
 
 
 def test_charge_is_timed_by_grip_release_and_mould_closed(cycle):
@@ -61,14 +98,16 @@ def test_charge_is_timed_by_grip_release_and_mould_closed(cycle):
 
 
 def test_io_script_errors_name_the_rule(tmp_path):
-    with pytest.raises(InputError, match="rule 2"):
-        load_cell_io(_io_with(tmp_path, 'station = "press"\nactivity = "closing"', 'station = "press"'))
-    with pytest.raises(InputError, match="signals.mould_closed"):
-        load_cell_io(_io_with(tmp_path, 'mould_closed = "DI[101]"', ''))
+    script = tmp_path / "io.toml"
+    script.write_text('[[rule]]\nwhen = "DO[5]=ON"\nthen = "DI[5]=ON"\nstation = "press"\n', encoding="utf-8")
+    with pytest.raises(InputError, match="rule 1: a station rule needs both"):
+        load_cell_io(load_cell(), script)
+    script.write_text(default_io_path().read_text().replace('mould_closed = "DI[101]"', ""), encoding="utf-8")
+    with pytest.raises(InputError, match="signals.mould_closed: missing"):
+        load_cell_io(load_cell(), script).signal("mould_closed")
 
 
 def test_clearance_follows_the_stations_states(cycle, tmp_path):
-    from armtwin.cell import load_cell
     from armtwin.cell.cycle_clearance import cycle_clearance
 
     cell = load_cell()
@@ -76,9 +115,12 @@ def test_clearance_follows_the_stations_states(cycle, tmp_path):
     assert checked.collisions == 0
     assert 0.0 < checked.closest.min_clearance_m < 0.1
     assert len(checked.motions) == len(cycle.run.motions)
-    # the same cycle with the buffer door shut at the start: the arm, home under the door, hits it
-    shut = _io_with(tmp_path, '"DO[106]" = "ON"', '"DO[106]" = "OFF"')
-    shut.write_text(shut.read_text().replace('"DI[106]" = "ON"', '"DI[106]" = "OFF"'))
-    hit = cycle_clearance(run_cycle(io_path=shut), cell)
-    assert hit.collisions >= 1
-    assert "buffer_door" in hit.closest.pair and hit.closest.min_clearance_m <= 0.0
+    closed = [m for m in checked.motions if dict(m.states)["press"] == "closed"]
+    assert closed and {m.program for m in closed} == {"GRIP_CHG"}  # the press forms while the gripper changes
+    # the same cycle with the buffer door shut at the start: the arm, home under the door, hits it and the
+    # virtual controller stops there
+    shut = tmp_path / "io.toml"
+    shut.write_text(default_io_path().read_text().replace('"DO[106]" = "ON"', '"DO[106]" = "OFF"')
+                    .replace('"DI[106]" = "ON"', '"DI[106]" = "OFF"'), encoding="utf-8")
+    with pytest.raises(CellCollision, match="buffer_door"):
+        run_cycle(resolve(), io_path=shut)

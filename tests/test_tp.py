@@ -17,6 +17,7 @@ from armtwin.errors import ParseError
 from armtwin.tp import parse_file, parse_instruction, parse_text
 from armtwin.tp.check import Frames, check
 from armtwin.tp.interpreter import Deadlock, IOScript, VirtualController
+from armtwin.cell.cell_io import load_cell_io
 from armtwin.cell.programs import builtin_program_path, cell_frames, default_io_path
 from armtwin.tp.write import write
 
@@ -174,8 +175,8 @@ def test_the_thesis_program_checks_clean_and_runs_one_cycle():
     cell = load_cell()
     robot = load_robot(cell.robot)
     program = parse_file(builtin_program_path())
-    assert check(program, robot, cell_frames(cell)) == []
-    vc = VirtualController(program, robot, cell_frames(cell), IOScript.load(default_io_path()))
+    assert check(program, robot, cell_frames(cell, robot)) == []
+    vc = VirtualController(program, robot, cell_frames(cell, robot), load_cell_io(cell, default_io_path()).io_script())
     trace = vc.run(cycles=1)
     starts = [e.start for e in trace]
     assert starts == sorted(starts)

@@ -170,7 +170,7 @@ def test_export_runs_as_planned_or_says_why_and_keeps_the_charge_limit():
         vc.run(cycles=None)
         times.append(vc.time)
     assert times[0] == pytest.approx(times[1], abs=2e-3) and times[0] == pytest.approx(exported.run_s, abs=2e-3)
-    assert cell_frames(cell).uframe == 1  # the thesis cell's programs start in its UF 1
+    assert cell_frames(cell, robot).uframe == 1  # the thesis cell's programs start in its UF 1
 
 
 def test_cli_says_which_robot_and_cell_stops_at_listing_lines_and_caps_time(tmp_path):

@@ -2,82 +2,28 @@
 program on the virtual controller, with the stations' activities, the cycle's critical path and the charge's
 cooling from the grip to the closed press.
 
-The robot's timeline is the controller's trace. The stations' timelines follow from the I/O script: a rule with
-`station` and `activity` is an activity that runs from its `when` event to its `then` event. The events are
-replayed from the outputs the trace sets, by the rule semantics of the virtual controller (a rule fires when its
-`when` signal changes to the value), and checked against it: every WAIT on a signal ends at a replayed event.
+The robot's timeline is the controller's trace. The stations' timelines follow from the cell's I/O
+(cell/cell_io.py): the stations' rules from the cell file, with the activities they name, replayed from the
+outputs the trace sets and checked against the controller: every WAIT on a signal ends at a replayed event.
 """
 
 from __future__ import annotations
 
-import heapq
 import re
-import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from armtwin.cell.model import Cell, load_cell
-from armtwin.cell.programs import Run, builtin_program_path, default_io_path, run_program
+from armtwin.cell.cell_io import Activity, CellIO
+from armtwin.cell.stations import Signal
+from armtwin.cell.programs import Run, Setting, builtin_program_path, default_io_path, run_program
 from armtwin.cell.thermal import Cooling, Exposure, cool, time_budget
 from armtwin.errors import InputError, RobotFileError
 
 CELL_PROGRAM = "CELL_CYCLE"
 ROBOT = "robot"
-_SET = re.compile(r"^([A-Z]+)\[(\d+)(?::[^\]]*)?\]=(ON|OFF)$")
 _WAIT_SIGNAL = re.compile(r"^WAIT\s+([A-Z]+)\[(\d+)(?::[^\]]*)?\]=(ON|OFF)$")
-Signal = tuple[str, int, float]
-#: The [signals] table of the I/O script: the signals the charge's cooling and the line model are timed by.
-SIGNALS = {
-    "charge_gripper": "the gripper that holds the charge: ON when it grips, OFF when it releases it in the mould",
-    "mould_closed": "ON when the press has closed on the charge",
-    "press_start": "the output that starts the press cycle",
-    "press_busy": "ON while the press cycle runs, OFF when the mould is open again",
-    "part_gripper": "the gripper of task 2: OFF when the formed part is released on the conveyor",
-    "conveyor_running": "ON while conveyor 3 carries the part away",
-    "oven_door_open": "ON while the oven buffer's door is open",
-}
-
-
-@dataclass(frozen=True)
-class StationRule:
-    """One rule of the I/O script: `then` follows `when` by `after_s`; with a station, it is an activity."""
-
-    when: Signal
-    then: Signal
-    after_s: float
-    station: str | None = None
-    activity: str | None = None
-
-
-@dataclass(frozen=True)
-class CellIO:
-    """The cell's I/O script as the cycle reads it: initial inputs, rules, and the charge's signals."""
-
-    initial: dict
-    rules: tuple[StationRule, ...]
-    signals: dict[str, tuple[str, int]]
-
-    def signal(self, name: str) -> tuple[str, int]:
-        return self.signals[name]
-
-
-@dataclass(frozen=True)
-class Activity:
-    """One bar of the Gantt chart: who, what, when (s). `line` is the program line for the robot's bars."""
-
-    resource: str
-    name: str
-    start_s: float
-    end_s: float
-    kind: str = ""
-    line: int = 0
-    program: str = ""
-
-    @property
-    def duration_s(self) -> float:
-        return self.end_s - self.start_s
 
 
 @dataclass(frozen=True)
@@ -112,82 +58,6 @@ class Cycle:
 
     def resources(self) -> list[str]:
         return list(dict.fromkeys(a.resource for a in self.activities))
-
-
-def _signal(text: str, where: str) -> Signal:
-    m = re.match(r"^\s*([A-Z]+)\[(\d+)\]\s*=\s*(ON|OFF)\s*$", str(text))
-    if not m:
-        raise InputError(f"{where}: {text!r} is not a signal like DI[100]=ON")
-    return m.group(1), int(m.group(2)), 1.0 if m.group(3) == "ON" else 0.0
-
-
-def _port(text: str, where: str) -> tuple[str, int]:
-    port, index, _ = _signal(f"{text}=ON", where)
-    return port, index
-
-
-def load_cell_io(path: Path) -> CellIO:
-    """Read the I/O script's rules with their station annotations and its [signals] table."""
-    try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise InputError(f"{path}: cannot read the I/O script: {exc}") from None
-    initial = {_signal(f"{k}={v}", f"{path}: initial")[:2]: _signal(f"{k}={v}", f"{path}: initial")[2]
-               for k, v in data.get("initial", {}).items()}
-    rules = []
-    for k, rule in enumerate(data.get("rule", [])):
-        where = f"{path}: rule {k + 1}"
-        if ("station" in rule) != ("activity" in rule):
-            raise InputError(f"{where}: a station rule needs both 'station' and 'activity'")
-        after = rule.get("after_s", 0.0)
-        if isinstance(after, bool) or not isinstance(after, (int, float)) or after < 0:
-            raise InputError(f"{where}: after_s must be a number of seconds >= 0")
-        rules.append(StationRule(_signal(rule.get("when"), where), _signal(rule.get("then"), where), float(after),
-                                 rule.get("station"), rule.get("activity")))
-    table = data.get("signals", {})
-    signals = {}
-    for key, meaning in SIGNALS.items():
-        if key not in table:
-            raise InputError(f"{path}: signals.{key}: missing ({meaning})")
-        signals[key] = _port(table[key], f"{path}: signals.{key}")
-    return CellIO(initial, tuple(rules), signals)
-
-
-def replay_stations(trace, io: CellIO) -> tuple[list[Activity], list[tuple[float, Signal, StationRule | None]]]:
-    """The stations' activities and every signal event (time, signal, the rule that set it or None for the
-    robot), from the outputs the trace sets, by the virtual controller's rule semantics."""
-    state = dict(io.initial)
-    heap: list = []
-    events, activities = [], []
-    count = 0
-
-    def set_(signal: Signal, t: float, rule: StationRule | None):
-        nonlocal count
-        port, index, value = signal
-        before = state.get((port, index), 0.0)
-        state[port, index] = value
-        events.append((t, signal, rule))
-        if before == value:
-            return
-        for r in io.rules:
-            if r.when == signal:
-                count += 1
-                heapq.heappush(heap, (t + r.after_s, count, r, t))
-
-    def advance(until: float):
-        while heap and heap[0][0] <= until:
-            t, _, rule, started = heapq.heappop(heap)
-            if rule.station is not None:
-                activities.append(Activity(rule.station, rule.activity, started, t, "station"))
-            set_(rule.then, t, rule)
-
-    for entry in trace:
-        m = _SET.match(entry.text.strip())
-        if m and entry.kind not in ("remark", "commented"):
-            advance(entry.start)
-            set_((m.group(1), int(m.group(2)), 1.0 if m.group(3) == "ON" else 0.0), entry.start, None)
-    advance(float("inf"))
-    return activities, events
 
 
 def robot_activities(run: Run) -> list[Activity]:
@@ -288,21 +158,21 @@ def charge_exposure(run: Run, io: CellIO, events) -> tuple[Exposure, float, floa
     return Exposure(t, speed, t >= release - grip), grip, release, close
 
 
-def run_cycle(cell_name: str | Path | None = None, program: Path | None = None, io_path: Path | None = None,
-              mode: str = "kinematic", control_law: str = "workspace") -> Cycle:
-    """One cycle of the cell's program (default: CELL_CYCLE with the cell's I/O script) with its stations."""
-    cell: Cell = load_cell(cell_name)
+def run_cycle(setting: Setting, program: Path | None = None, io_path: Path | None = None, mode: str = "kinematic",
+              control_law: str = "workspace") -> Cycle:
+    """One cycle of the cell's program (default: CELL_CYCLE with the thesis cell's I/O script) with its stations.
+    A line the cell forbids (a collision, a pass closer than the clearance) raises CellCollision."""
+    cell = setting.cell
     program = program if program is not None else builtin_program_path(CELL_PROGRAM)
     io_path = io_path if io_path is not None else default_io_path()
-    io = load_cell_io(io_path)
-    run = run_program(program, cell_name, io_path, mode, control_law)
-    stop = run.summary.get("stopped_at")
+    run = run_program(program, setting, io_path, mode, control_law)
+    stop = run.summary.get("stopped_by_cell")
     if stop:
         from armtwin.cell.collision import CellCollision
 
         raise CellCollision(f"{Path(program).name} line {stop['line']} ({stop['text'].strip()}): {stop['message']}; "
                             "the virtual controller stopped there", tuple(stop["pair"]), stop["distance_mm"] / 1000.0)
-    stations, events = replay_stations(run.trace, io)
+    io, events, stations = run.io, run.events, list(run.station_activities)
     robot = robot_activities(run)
     _check_waits(robot, events, io_path)
     path = critical_path(robot, stations, events)

@@ -19,19 +19,18 @@ from armtwin.tp.ast import Program
 from armtwin.tp.parse import parse_file
 
 
-def cell_frames(cell: Cell) -> Frames:
-    """UF 0 = WORLD and UF 1 = the cell's user frame; UT 0 = the faceplate and UT 1 = the cell's tool; UF 1 and
-    UT 1 are active when a program starts (as the cell's pendant left them)."""
-    robot = load_robot(cell.robot)
+def cell_frames(cell: Cell, robot: RobotModel) -> Frames:
+    """UF 0 = WORLD and UF 1 = the cell's user frame; UT 0 = the faceplate and UT 1 = the cell's tool on `robot`;
+    UF 1 and UT 1 are active when a program starts (as the cell's pendant left them)."""
     return Frames({0: np.eye(4), 1: cell.T_uframe}, {0: None, 1: robot.tool(cell.tool)}, uframe=1, utool=1)
 
 
 @dataclass(frozen=True)
 class Setting:
-    """The robot and the frames a program is judged and run with, and one line that says which (and whether
-    they were assumed because neither --robot nor --cell was given)."""
+    """The loaded robot, frames and cell a program is judged and run with (the cell layer takes this, not names),
+    and one line that says which (and whether they were assumed because neither --robot nor --cell was given)."""
 
-    robot: object
+    robot: RobotModel
     frames: Frames
     cell: Cell | None
     description: str
@@ -47,20 +46,18 @@ def resolve(robot_name: str | None = None, cell_name: str | None = None) -> Sett
                        f"robot {robot.name} ({robot.source}), no cell: UF 0 = WORLD and UT 0 = the faceplate only")
     cell = load_cell(cell_name)
     robot = load_robot(robot_name or cell.robot)
-    frames = Frames({0: np.eye(4), 1: cell.T_uframe}, {0: None, 1: robot.tool(cell.tool)}, uframe=1, utool=1)
+    frames = cell_frames(cell, robot)
     assumed = " (assumed: no --robot or --cell given)" if cell_name is None and robot_name is None else ""
     return Setting(robot, frames, cell, f"robot {robot.name}, cell {cell.name} ({cell.source}): UF 1 and UT 1 "
                                         f"({cell.tool}) active{assumed}")
 
 
-def check_files(paths: list[Path], cell_name: str | None = None, robot_name: str | None = None,
-                geometry: bool | None = None) -> dict:
+def check_files(paths: list[Path], setting: Setting, geometry: bool | None = None) -> dict:
     """{"ok", "setting", "diagnostics": [{"file", "line", "col", "severity", "code", "message"}]} over the files.
-    With `geometry` (default: when a cell is named) each program is also run on the virtual controller and its
-    motions judged against the cell's geometry (cell/verdicts.py)."""
-    setting = resolve(robot_name, cell_name)
+    With `geometry` (default: when the setting has a cell with geometry) each program is also run on the virtual
+    controller and its motions judged against the cell's geometry (cell/verdicts.py)."""
     robot, frames, cell = setting.robot, setting.frames, setting.cell
-    geometry = cell_name is not None if geometry is None else geometry
+    geometry = cell is not None if geometry is None else geometry
     diagnostics = []
     for path in paths:
         try:
@@ -72,7 +69,7 @@ def check_files(paths: list[Path], cell_name: str | None = None, robot_name: str
         found = [{"file": str(path), **d.as_dict()} for d in check(program, robot, frames)]
         diagnostics += found
         if geometry and cell is not None and has_geometry(cell) and not any(d["severity"] == "error" for d in found):
-            diagnostics += _geometry_diagnostics(path, cell_name, robot_name)
+            diagnostics += _geometry_diagnostics(path, setting)
     return {"ok": not any(d["severity"] == "error" for d in diagnostics), "setting": setting.description,
             "diagnostics": diagnostics}
 
@@ -81,13 +78,14 @@ def has_geometry(cell: Cell) -> bool:
     return bool(cell.geometry.obstacles or cell.geometry.tool or cell.geometry.floor_z is not None)
 
 
-def _geometry_diagnostics(path: Path, cell_name: str | None, robot_name: str | None) -> list[dict]:
-    """The cell's verdicts on one cycle of the program, as diagnostics (a warning when it cannot be run)."""
+def _geometry_diagnostics(path: Path, setting: Setting) -> list[dict]:
+    """The cell's verdicts on one cycle of the program, as diagnostics (a warning when it cannot be run); the
+    thesis cell's programs run with its I/O script, another cell's with its stations alone."""
     from armtwin.errors import ArmtwinError
 
-    io = default_io_path() if load_cell(cell_name).name == load_cell().name else None
+    io = default_io_path() if setting.cell.name == load_cell().name else None
     try:
-        run = run_program(path, cell_name, io, cycles=1, robot_name=robot_name)
+        run = run_program(path, setting, io, cycles=1)
     except ArmtwinError as exc:
         return [{"file": str(path), "line": 0, "col": 0, "severity": "warning", "code": "geometry-skipped",
                  "message": f"the motions were not checked against the cell: {exc}"}]
@@ -114,7 +112,9 @@ def default_io_path() -> Path:
 @dataclass(frozen=True)
 class Run:
     """A finished run: the trace, the cycle time, the joint reference of the whole cycle, the motions (start
-    time, trajectory), and — in dynamic mode — the simulation log, its metrics and the plant model."""
+    time, trajectory), and — in dynamic mode — the simulation log, its metrics and the plant model. In a cell:
+    the cell's I/O it ran with, the replayed signal events and station activities (cell/cell_io.py), and every
+    motion's clearance (cell/verdicts.py, the one check of a run's clearance)."""
 
     program: Program
     trace: list
@@ -125,12 +125,10 @@ class Run:
     motions: tuple = ()
     plant: object | None = None
     payloads: list = ()  # (time s, PAYLOAD[n]) as the program selected them
-
-
-def _cell_verdicts(cell: Cell, trace, motions, J0):
-    from armtwin.cell.verdicts import motion_verdicts, zone_verdicts
-
-    return motion_verdicts(cell, trace, motions)[0] + zone_verdicts(cell, trace, motions, J0)
+    io: object | None = None
+    events: tuple = ()
+    station_activities: tuple = ()
+    clearances: tuple = ()
 
 
 def joint_timeline(motions, duration: float, J0, rate_hz: float = 1000.0):
@@ -147,16 +145,18 @@ def joint_timeline(motions, duration: float, J0, rate_hz: float = 1000.0):
     return t, J, J_dot, J_ddot
 
 
-def run_program(path: Path, cell_name: str | None = None, io_path: Path | None = None, mode: str = "kinematic",
+def run_program(path: Path, setting: Setting, io_path: Path | None = None, mode: str = "kinematic",
                 controller: str = "workspace", cycles: int = 1, wait_timeout: float = 60.0,
-                breakpoints: tuple[int, ...] = (), max_time: float = 3600.0, robot_name: str | None = None,
-                robot: RobotModel | None = None, geometry: bool = True) -> Run:
-    """Run a program on the virtual controller; in dynamic mode the cycle is then simulated closed-loop.
-    `breakpoints` are the pendant line numbers of the main program; `max_time` caps the simulated time;
-    `robot` replaces the resolved robot model (for example with other inertials). With `geometry` (and a cell
-    that has some) every motion is judged against the cell: at the first line that collides, passes closer than
-    the clearance or lets a station act with the arm in its zone, the run stops (summary "stopped_by_cell";
-    every finding in "collisions")."""
+                breakpoints: tuple[int, ...] = (), max_time: float = 3600.0, geometry: bool = True) -> Run:
+    """Run a program on the virtual controller in `setting` (its robot model, frames and cell); in dynamic mode
+    the cycle is then simulated closed-loop. In a cell, the cell answers by its stations' rules and the I/O
+    script at `io_path` (cell/cell_io.py); without one, by the script alone. `breakpoints` are the pendant line
+    numbers of the main program; `max_time` caps the simulated time. With `geometry` (and a cell that has some)
+    every motion is judged against the cell: at the first line that collides, passes closer than the clearance
+    or lets a station act with the arm in its zone, the run stops (summary "stopped_by_cell"; every finding in
+    "collisions")."""
+    from armtwin.cell.cell_io import load_cell_io, replay
+    from armtwin.cell.verdicts import motion_clearances, motion_verdicts, zone_verdicts
     from armtwin.control import CONTROLLERS, second_order_gains
     from armtwin.dynamics import Payload, build_dynamics
     from armtwin.errors import InputError
@@ -165,16 +165,18 @@ def run_program(path: Path, cell_name: str | None = None, io_path: Path | None =
 
     if mode not in ("kinematic", "dynamic"):
         raise InputError(f"mode must be kinematic or dynamic, got {mode!r}")
-    setting = resolve(robot_name, cell_name)
-    robot, frames, cell = setting.robot if robot is None else robot, setting.frames, setting.cell
+    robot, frames, cell = setting.robot, setting.frames, setting.cell
     program = parse_file(path)
-    io = IOScript.load(io_path) if io_path is not None else IOScript()
+    cell_io = load_cell_io(cell, io_path) if cell is not None else None
+    io = cell_io.io_script() if cell_io is not None else IOScript.load(io_path) if io_path is not None else IOScript()
     vc = VirtualController(program, robot, frames, io, folder=Path(path).parent, wait_timeout=wait_timeout)
     vc.break_at(breakpoints)
     J0 = vc.J.copy()
     trace = vc.run(cycles=cycles, max_time=max_time)
+    activities, events = replay(trace, cell_io) if cell_io is not None else ([], [])
     judged = geometry and cell is not None and has_geometry(cell)
-    verdicts = _cell_verdicts(cell, trace, vc.motions, J0) if judged else []
+    clearances = motion_clearances(cell, robot, robot.tool(cell.tool), trace, vc.motions, cell_io, events) if judged else ()
+    verdicts = motion_verdicts(cell, clearances) + zone_verdicts(cell, robot, trace, vc.motions, J0) if judged else []
     if verdicts:
         stop = min(verdicts, key=lambda v: v.t_s)
         last = next(i for i, e in enumerate(trace) if e.line == stop.line and e.start <= stop.t_s <= e.end + 1e-9)
@@ -222,4 +224,5 @@ def run_program(path: Path, cell_name: str | None = None, io_path: Path | None =
                 points.append({"program": e.program, "line": e.line, "point": target.group(0) if target else e.text,
                                "error_mm": float(error[k])})
         summary["points"] = points
-    return Run(program, trace, vc.time, reference, log, summary, tuple(vc.motions), plant, vc.payloads)
+    return Run(program, trace, vc.time, reference, log, summary, tuple(vc.motions), plant, vc.payloads, cell_io,
+               tuple(events), tuple(activities), clearances)

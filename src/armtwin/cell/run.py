@@ -10,8 +10,9 @@ import numpy as np
 
 from armtwin.cell.cycle import CELL_PROGRAM, Cycle, robot_times, run_cycle
 from armtwin.cell.line import LineResult, simulate_line
-from armtwin.cell.model import Cell, load_cell
-from armtwin.cell.programs import builtin_program_path, check_files, default_io_path
+from armtwin.cell.model import Cell
+from armtwin.cell.programs import Setting, builtin_program_path, check_files, default_io_path
+from armtwin.model.robot import RobotModel
 
 GRIP_PROGRAM = "GRIP_CHG"
 
@@ -40,6 +41,7 @@ class CellRun:
     """Everything the report and the metrics are made of."""
 
     cell: Cell
+    robot: RobotModel
     cycle: Cycle
     check: dict
     line: LineResult | None
@@ -121,19 +123,16 @@ def charge_acceleration_peaks(cycle: Cycle, dyn) -> tuple[float, float | None]:
     return planned, measured
 
 
-def run_cell(cell_name: str | Path | None = None, program: Path | None = None, io_path: Path | None = None,
-             mode: str = "dynamic", control_law: str = "workspace", line: bool = True,
-             clearance: bool = True) -> CellRun:
+def run_cell(setting: Setting, program: Path | None = None, io_path: Path | None = None, mode: str = "dynamic",
+             control_law: str = "workspace", line: bool = True, clearance: bool = True) -> CellRun:
     """Check the programs, run one cycle, cool the charge, run the line, judge every limit."""
     from armtwin.dynamics import Payload, build_dynamics
-    from armtwin.model import load_robot
 
-    cell = load_cell(cell_name)
+    cell, robot = setting.cell, setting.robot
     program = program if program is not None else builtin_program_path(CELL_PROGRAM)
     paths = [program] + ([builtin_program_path(GRIP_PROGRAM)] if program == builtin_program_path(CELL_PROGRAM) else [])
-    check = check_files(paths, cell_name)
-    cycle = run_cycle(cell_name, program, io_path if io_path is not None else default_io_path(), mode, control_law)
-    robot = load_robot(cell.robot)
+    check = check_files(paths, setting)
+    cycle = run_cycle(setting, program, io_path if io_path is not None else default_io_path(), mode, control_law)
     tool = robot.tool(cell.tool)
     dyn = cycle.run.plant or build_dynamics(robot, tool, Payload.at_tcp(cell.charge_kg, tool))
     planned, measured = charge_acceleration_peaks(cycle, dyn)
@@ -163,32 +162,30 @@ def run_cell(cell_name: str | Path | None = None, program: Path | None = None, i
     result = None
     if line and cell.line is not None:
         result = simulate_line(cell.line, robot_times(cycle, cycle.io), cell.charge_kg)
-    return CellRun(cell, cycle, check, result, tuple(verdicts), planned, measured,
+    return CellRun(cell, robot, cycle, check, result, tuple(verdicts), planned, measured,
                    control_law if mode == "dynamic" else None, checked)
 
 
 PLANNED_PROGRAM = "CELL_PLANNED"
 
 
-def planned_transfer_cycle(folder: Path, cell_name: str | Path | None = None, step_s: float = 0.1) -> Cycle:
+def planned_transfer_cycle(folder: Path, setting: Setting, step_s: float = 0.1) -> Cycle:
     """The cell's cycle with task 1's transfer replaced by armtwin's time-optimal plan: the plan exported as
     TRANSFER.LS (L moves at the planned TCP speed, CNT100, `tp export`), written into `folder` with CELL_PLANNED
     and GRIP_CHG, and run there (kinematic timing)."""
     import shutil
 
     from armtwin.cell.transfer import plan_hot_transfer
-    from armtwin.model import load_robot
     from armtwin.tp.export import trajectory_program
     from armtwin.tp.write import write
 
-    cell = load_cell(cell_name)
-    robot = load_robot(cell.robot)
+    cell, robot = setting.cell, setting.robot
     folder.mkdir(parents=True, exist_ok=True)
-    plan = plan_hot_transfer(cell)
+    plan = plan_hot_transfer(cell, robot=robot)
     exported = trajectory_program("TRANSFER", robot, robot.tool(cell.tool), plan.optimal, step_s, plan.dyn,
                                   plan.summary["payload_accel_limit"])
     text = write(exported.program)
     (folder / "TRANSFER.LS").write_text(text, encoding="latin-1")
     for name in (PLANNED_PROGRAM, GRIP_PROGRAM):
         shutil.copyfile(builtin_program_path(name), folder / f"{name}.LS")
-    return run_cycle(cell_name, folder / f"{PLANNED_PROGRAM}.LS", default_io_path())
+    return run_cycle(setting, folder / f"{PLANNED_PROGRAM}.LS", default_io_path())

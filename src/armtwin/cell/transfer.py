@@ -60,7 +60,7 @@ def plan_hot_transfer(cell: Cell, payload_accel_limit: float | None = None, char
     vias = [cell.pose(name) for name in spec.vias]
     waypoints = transfer_waypoints(robot, tool, pick, place, cell.config, retreat, vias, approach)
     limits = Limits(payload_accel=limit, tcp_speed=robot.tcp_speed, payload_jerk=payload_jerk)
-    world = cell_world(cell)
+    world = cell_world(cell, robot)
     ends = [ik_batch(robot, T[None], near=waypoints[0], tool=tool, config=cell.config)[0][0]
             for T in (retreat if retreat is not None else pick, approach if approach is not None else place)]
     free = collision_free_motion(world, waypoints, free_span(waypoints, *ends),

@@ -1,9 +1,15 @@
-"""The cell's verdicts on a run of a TP program: each motion line's clearance along its motion (a collision or a
-pass closer than the cell's clearance is an error with its line and the pair), and each station's zone rule
-(the press closes only when the arm is outside its withdrawal zone).
+"""The cell's verdicts on a run of a TP program, and the one place a run's clearance is checked: each motion line
+along its motion in the cell as its stations are at that time (a collision or a pass closer than the cell's
+clearance is an error with its line and the pair), and each station's zone rule (the press closes only when the
+arm is outside its withdrawal zone).
 
-It reads only what the virtual controller hands back (the trace of executed lines and the timed motions), so
-the interpreter's internals can change beneath it."""
+The stations' states follow from their signals (stations.STATE_SIGNAL: the oven buffer's door is open while its
+`door_open` input is ON, the press is closed while `busy` is ON; a station without that signal is in its working
+state); the gripper holds a body (the charge in task 1, the formed part in task 2, both modelled as the charge's
+shape) while a gripper signal of the gripper-change station is ON, or always when the cell names none.
+
+It reads only what the virtual controller hands back (the trace of executed lines and the timed motions) and the
+replayed signal events (cell/cell_io.py), so the interpreter's internals can change beneath it."""
 
 from __future__ import annotations
 
@@ -11,9 +17,40 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armtwin.cell.collision import PathClearance, compute_distances, path_clearance
+from armtwin.cell.cell_io import CellIO, Event, signal_at
+from armtwin.cell.collision import compute_distances, path_clearance
 from armtwin.cell.model import Cell
-from armtwin.cell.world import cell_world, zone_world
+from armtwin.cell.stations import GRIPPER_ROLES, STATE_SIGNAL, working_states
+from armtwin.cell.world import build_collision_model, zone_world
+from armtwin.model.robot import RobotModel, Tool
+
+
+@dataclass(frozen=True)
+class MotionClearance:
+    """One motion: where it runs (program, file line, TP line number, text, start and end s), the stations'
+    states and whether a body is held, the exact minimum clearance (m) with its pair and when (s), and the bound
+    that holds along the whole motion (m)."""
+
+    program: str
+    line: int
+    number: int
+    text: str
+    start_s: float
+    end_s: float
+    states: tuple[tuple[str, str], ...]
+    holding: bool
+    min_clearance_m: float
+    pair: tuple[str, str]
+    t_s: float
+    bound_m: float
+
+    @property
+    def collision_free(self) -> bool:
+        return self.min_clearance_m > 0.0 and self.bound_m > 0.0
+
+    def keeps(self, clearance_m: float) -> bool:
+        """True when the clearance holds everywhere along the motion, bound included."""
+        return self.bound_m >= clearance_m
 
 
 @dataclass(frozen=True)
@@ -44,31 +81,49 @@ class LineVerdict:
                 "message": self.message}
 
 
-def _entry_of(trace, start: float):
-    """The executed line whose motion started at `start`."""
-    best = min(trace, key=lambda e: abs(e.start - start))
-    return best
+def station_states(cell: Cell, io: CellIO, events: list[Event], t: float) -> tuple[tuple[tuple[str, str], ...], bool]:
+    """The stations' states at time t and whether the gripper holds a body (module docstring)."""
+    states = dict(working_states(cell.stations))
+    grippers = []
+    for s in cell.stations:
+        role = STATE_SIGNAL.get(s.kind)
+        if role is not None and role[0] in s.signals:
+            states[s.name] = role[1] if signal_at(io, events, s.signal(role[0]), t) else role[2]
+        grippers += [s.signal(r) for r in GRIPPER_ROLES if r in s.signals]
+    holding = any(signal_at(io, events, g, t) for g in grippers) if grippers else True
+    return tuple(sorted(states.items())), holding
 
 
-def motion_verdicts(cell: Cell, trace, motions) -> tuple[list[LineVerdict], list[tuple[object, PathClearance]]]:
-    """Errors for the motions that collide or pass closer than the cell's clearance, and every motion line's
-    clearance (trace entry, PathClearance)."""
-    world = cell_world(cell)
-    data = world.create_data()
-    verdicts, clearances = [], []
+def motion_clearances(cell: Cell, robot: RobotModel, tool: Tool | None, trace, motions, io: CellIO,
+                      events: list[Event]) -> tuple[MotionClearance, ...]:
+    """Every motion's clearance (cell/collision.py's path_clearance: spheres screen at a spacing bound, meshes
+    confirm) in the collision world of the stations' states at the motion's middle."""
+    worlds: dict = {}
+    lines = [e for e in trace if e.kind.startswith("motion") and e.end > e.start]
+    out = []
     for start, traj in motions:
-        entry = _entry_of(trace, start)
+        states, holding = station_states(cell, io, events, start + 0.5 * traj.duration)
+        if (states, holding) not in worlds:
+            world = build_collision_model(robot, tool, cell.geometry, dict(states), charge=holding)
+            worlds[states, holding] = (world, world.create_data())
+        world, data = worlds[states, holding]
         c = path_clearance(world, data, traj.J, t=traj.t + start)
-        clearances.append((entry, c))
-        if c.keeps(world.clearance):
-            continue
-        code = "collision" if not c.collision_free else "clearance"
-        verdicts.append(LineVerdict(entry.line, entry.number, entry.text, code, c.pair,
-                                    min(c.min_clearance_m, c.bound_m), float(c.t_s)))
-    return verdicts, clearances
+        t_hit = float(c.t_s) if c.t_s is not None else start
+        entry = next((e for e in lines if e.start - 1e-9 <= t_hit <= e.end + 1e-9),
+                     min(trace, key=lambda e: abs(e.start - start)))
+        out.append(MotionClearance(entry.program, entry.line, entry.number, entry.text.strip(), start,
+                                   start + traj.duration, states, holding, c.min_clearance_m, c.pair, t_hit, c.bound_m))
+    return tuple(out)
 
 
-def zone_verdicts(cell: Cell, trace, motions, J0) -> list[LineVerdict]:
+def motion_verdicts(cell: Cell, clearances: tuple[MotionClearance, ...]) -> list[LineVerdict]:
+    """Errors for the motions that collide or pass closer than the cell's clearance."""
+    return [LineVerdict(m.line, m.number, m.text, "collision" if not m.collision_free else "clearance", m.pair,
+                        min(m.min_clearance_m, m.bound_m), m.t_s)
+            for m in clearances if not m.keeps(cell.geometry.clearance)]
+
+
+def zone_verdicts(cell: Cell, robot: RobotModel, trace, motions, J0) -> list[LineVerdict]:
     """Errors for the lines that make a station act (its `close` signal turned ON) while part of the arm is
     inside the station's zone."""
     verdicts = []
@@ -76,7 +131,7 @@ def zone_verdicts(cell: Cell, trace, motions, J0) -> list[LineVerdict]:
         signal = station.signals.get("close")
         if station.zone is None or signal is None:
             continue
-        world = zone_world(cell, station.zone)
+        world = zone_world(cell, robot, station.zone)
         data = world.create_data()
         for entry in trace:
             if entry.text.replace(" ", "").rstrip(";").upper() != f"{signal}=ON":

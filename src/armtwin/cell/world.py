@@ -210,24 +210,19 @@ def _touching_at_zero(world: CollisionModel, pairs) -> list[tuple[int, int]]:
     return touching
 
 
-def cell_world(cell, states: dict[str, str] | None = None, charge: bool = True,
+def cell_world(cell, robot: RobotModel, states: dict[str, str] | None = None, charge: bool = True,
                T_world_robot: np.ndarray | None = None) -> CollisionModel:
-    """The collision world of a cell: its robot and tool, the charge, its obstacles with the stations in their
-    working states (or `states`)."""
+    """The collision world of a cell with its robot (the model of the robot the cell names) and tool, the
+    charge, its obstacles with the stations in their working states (or `states`)."""
     from armtwin.cell.stations import working_states
-    from armtwin.model import load_robot
 
-    robot = load_robot(cell.robot)
     return build_collision_model(robot, robot.tool(cell.tool), cell.geometry,
                                  working_states(cell.stations) if states is None else states, charge, T_world_robot)
 
 
-def zone_world(cell, zone: Body, charge: bool = False) -> CollisionModel:
+def zone_world(cell, robot: RobotModel, zone: Body, charge: bool = False) -> CollisionModel:
     """The arm (tool, and the charge when `charge`) against one volume alone, e.g. a station's withdrawal zone."""
     from dataclasses import replace
 
-    from armtwin.model import load_robot
-
-    robot = load_robot(cell.robot)
     geometry = replace(cell.geometry, obstacles=(zone,), floor_z=None)
     return build_collision_model(robot, robot.tool(cell.tool), geometry, {}, charge, self_collision=False)

@@ -173,9 +173,10 @@ def cell_run(
 ):
     """One full cycle of the cell (task 1, gripper change, press, task 2) with the charge's temperature and the
     line's takt; exit 1 when a limit is broken."""
+    from armtwin.cell.programs import resolve
     from armtwin.cell.run import run_cell
 
-    result = run_cell(cell, program, io, mode, control_law)
+    result = run_cell(resolve(None, cell), program, io, mode, control_law)
     if as_json:
         print(json.dumps(result.metrics()))
     else:
@@ -207,14 +208,15 @@ def verdict_table(result) -> Table:
 def transfer_tradeoff_view(cell_name: Optional[str], min_close_temp: Optional[float], plot: Optional[Path]):
     """The trade-off curve of `plan transfer --tradeoff`: (its JSON, a table, the figure or None, whether a
     transfer meets both the acceleration limit and the minimum press-close temperature)."""
-    from armtwin.cell import load_cell
     from armtwin.cell.cycle import run_cycle
+    from armtwin.cell.programs import resolve
     from armtwin.cell.tradeoff import cycle_surroundings, transfer_tradeoff
     from armtwin.errors import InputError
 
     if min_close_temp is not None and not -50.0 <= min_close_temp <= 700.0:
         raise InputError(f"--min-close-temp must be -50..700 °C, got {min_close_temp}")
-    curve = transfer_tradeoff(load_cell(cell_name), cycle_surroundings(run_cycle(cell_name)),
+    setting = resolve(None, cell_name)
+    curve = transfer_tradeoff(setting.cell, cycle_surroundings(run_cycle(setting)),
                               min_close_temperature_C=min_close_temp)
     figure = None
     if plot is not None:

@@ -650,10 +650,10 @@ def tp_check(
     as_json: bool = JsonOpt,
 ):
     """Report what would fail or fault on a controller; exit 1 when there is an error."""
-    from armtwin.cell.programs import check_files
+    from armtwin.cell.programs import check_files, resolve
 
     try:
-        report = check_files(files, cell, robot)
+        report = check_files(files, resolve(robot, cell))
     except ArmtwinError as exc:
         err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
         raise typer.Exit(EXIT_INPUT) from None
@@ -701,7 +701,9 @@ def tp_run(
     """Run a program on the virtual controller: a trace of every line with its times. Exit 1 when the controller
     stops the program (an alarm, a line it cannot run faithfully, a WAIT nothing satisfies, the time cap)."""
     from armtwin.cell import load_cell
-    from armtwin.cell.programs import builtin_program_path, default_io_path, run_program
+    from dataclasses import replace
+
+    from armtwin.cell.programs import builtin_program_path, default_io_path, resolve, run_program
     from armtwin.tp.faults import Deadlock, ProgramFault
 
     path = file if file is not None else builtin_program_path()
@@ -711,8 +713,9 @@ def tp_run(
     parse.in_range(max_time, "--max-time", 0.0, MAX_TP_RUN_S, "s", low_open=True)
     model = _robot(robot or load_cell(cell).robot, inertials) if mode == "dynamic" else None
     try:
-        run = run_program(path, cell, io_path, mode, controller, cycles, wait_timeout, tuple(breakpoint), max_time,
-                          robot, model)
+        setting = resolve(robot, cell)
+        run = run_program(path, setting if model is None else replace(setting, robot=model), io_path, mode, controller,
+                          cycles, wait_timeout, tuple(breakpoint), max_time)
     except (ProgramFault, Deadlock) as exc:
         err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
         raise typer.Exit(1) from None

@@ -51,10 +51,7 @@ def _budget(seconds: float | None) -> str:
 
 
 def _setup_section(result, command: str) -> str:
-    from armtwin.model import load_robot
-
-    cell = result.cell
-    robot = load_robot(cell.robot)
+    cell, robot = result.cell, result.robot
     tool = robot.tool(cell.tool)
     th = cell.thermal
     rows = [
@@ -149,8 +146,10 @@ def _pictures_section(result, folder: Path) -> str:
     """The cell and the arm (FANUC's meshes) at the key points of the cycle and at a gripper change."""
     from armtwin.cell.cycle import first_event
     from armtwin.cell.verdicts import joints_at
+    from armtwin.cell.world import cell_world
     from armtwin.report.cell_figures import cell_figure
 
+    world = cell_world(result.cell, result.robot)
     cycle = result.cycle
     motions = cycle.run.motions
     J0 = motions[0][1].J[0]
@@ -160,7 +159,8 @@ def _pictures_section(result, folder: Path) -> str:
         points.append(("the gripper change at the stand", change.start_s))
     html = []
     for k, (what, t) in enumerate(sorted(points, key=lambda p: p[1])):
-        path = cell_figure(result.cell, joints_at(motions, t, J0), folder / f"cell_at_{k + 1}.png", f"{what}, t = {t:.2f} s")
+        path = cell_figure(result.cell, world, joints_at(motions, t, J0), folder / f"cell_at_{k + 1}.png",
+                           f"{what}, t = {t:.2f} s")
         html.append(figure(path, f"{what} (t = {t:.2f} s)"))
     return "".join(html)
 
@@ -169,7 +169,7 @@ def _placement_section(result, folder: Path) -> str:
     from armtwin.cell.placement import optimise_placement
     from armtwin.report.cell_figures import placement_figure
 
-    study = optimise_placement(result.cell)
+    study = optimise_placement(result.cell, result.robot)
     rows = []
     for label, p in (("the cell file's (the thesis's)", study.current), ("the best found", study.best)):
         d = p.as_dict()
@@ -303,8 +303,8 @@ def _thesis_section(result, thesis_run, interval: float, folder: Path) -> str:
 
 def run_main_job(folder: Path, console: Console, robot_name: str | None = None) -> dict:
     """Run and report the embedded cell; returns the metrics written to metrics.json."""
-    from armtwin.cell import load_cell
     from armtwin.cell.line import robot_time_sweep
+    from armtwin.cell.programs import resolve
     from armtwin.cell.run import charge_acceleration_peaks, planned_transfer_cycle, run_cell
     from armtwin.cell.tradeoff import cycle_surroundings, transfer_tradeoff
     from armtwin.cell.transfer import plan_hot_transfer
@@ -315,15 +315,16 @@ def run_main_job(folder: Path, console: Console, robot_name: str | None = None) 
     command = " ".join(["armtwin", *sys.argv[1:]]) if sys.argv and sys.argv[0].endswith("armtwin") else "armtwin demo"
     with Progress(console=console, transient=True) as progress:
         task = progress.add_task("running the cell's cycle (workspace control)", total=5)
-        result = run_cell(mode="dynamic", control_law="workspace")
+        setting = resolve()
+        result = run_cell(setting, mode="dynamic", control_law="workspace")
         progress.update(task, advance=1, description="the line against the robot's cycle time")
-        cell = load_cell()
+        cell = setting.cell
         sweep = robot_time_sweep(cell.line, result.line.robot, cell.charge_kg, ROBOT_TIME_FACTORS)
         progress.update(task, advance=1, description="the hot transfer and its trade-off")
-        plan = plan_hot_transfer(cell)
+        plan = plan_hot_transfer(cell, robot=setting.robot)
         curve = transfer_tradeoff(cell, cycle_surroundings(result.cycle))
-        thesis_run = run_program(builtin_program_path(), io_path=default_io_path())
-        planned = planned_transfer_cycle(folder)
+        thesis_run = run_program(builtin_program_path(), setting, default_io_path())
+        planned = planned_transfer_cycle(folder, setting)
         planned_peak, _ = charge_acceleration_peaks(planned, result.cycle.run.plant)
         progress.update(task, advance=1, description="the thesis's chapters 4 and 5")
         record = Console(record=True, file=io.StringIO(), width=150)

@@ -13,7 +13,7 @@ import numpy as np  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from armtwin.cell.geometry import Box, Cylinder, Mesh  # noqa: E402
-from armtwin.cell.world import CollisionModel, cell_world  # noqa: E402
+from armtwin.cell.world import CollisionModel  # noqa: E402
 from armtwin.conventions import pendant_to_serial  # noqa: E402
 
 ARM_COLOUR = "#f2c200"  # FANUC yellow
@@ -45,10 +45,9 @@ def _faces(shape, T: np.ndarray) -> np.ndarray:
     return (faces @ T[:3, :3].T + T[:3, 3]) * 1000.0
 
 
-def draw_cell(ax, cell, J=None, world: CollisionModel | None = None, fence: bool = False, alpha: float = 0.35) -> None:
+def draw_cell(ax, cell, world: CollisionModel, J=None, fence: bool = False, alpha: float = 0.35) -> None:
     """Draw the cell's obstacles (without the fence unless asked) and, with J (pendant joints, rad), the arm, its
-    tool and the charge there, into a 3-D axes; mm, WORLD of the robot."""
-    world = cell_world(cell) if world is None else world
+    tool and the charge there, into a 3-D axes; mm, WORLD of the robot; `world` is the cell's (cell_world)."""
     data = world.create_data()
     import pinocchio as pin
 
@@ -85,11 +84,11 @@ def _shape(world: CollisionModel, k: int):
     return world.shapes[k]
 
 
-def cell_figure(cell, J, path: Path, title: str = "", world: CollisionModel | None = None) -> Path:
-    """A PNG of the cell with the arm at J."""
+def cell_figure(cell, world: CollisionModel, J, path: Path, title: str = "") -> Path:
+    """A PNG of the cell (its collision world, cell_world) with the arm at J."""
     fig = plt.figure(figsize=(8, 6.5))
     ax = fig.add_subplot(projection="3d")
-    draw_cell(ax, cell, J, world)
+    draw_cell(ax, cell, world, J)
     ax.view_init(elev=28, azim=-125)
     if title:
         ax.set_title(title)

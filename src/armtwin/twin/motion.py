@@ -88,15 +88,17 @@ def program_points(program, J_start, cell_name: str | None, io_path: Path | None
     in the cell's frames and with its I/O script) as joint points: every motion sampled each step_s and at its
     end."""
     from armtwin.cell import load_cell
+    from armtwin.cell.cell_io import load_cell_io
     from armtwin.cell.programs import cell_frames
     from armtwin.model import load_robot
-    from armtwin.tp.interpreter import IOScript, VirtualController
+    from armtwin.tp.interpreter import VirtualController
 
     if not (math.isfinite(step_s) and step_s > 0):
         raise InputError(f"--step must be a positive number of seconds, got {step_s}")
     cell = load_cell(cell_name)
-    io = IOScript.load(io_path) if io_path is not None else IOScript()
-    tp = VirtualController(program, load_robot(cell.robot), cell_frames(cell), io, folder=Path(program.source).parent,
+    robot = load_robot(cell.robot)
+    io = load_cell_io(cell, io_path).io_script()  # the cell's stations answer, and the script when given
+    tp = VirtualController(program, robot, cell_frames(cell, robot), io, folder=Path(program.source).parent,
                            J_start=np.asarray(J_start, dtype=float))
     tp.run(cycles=1)
     if not tp.motions:

@@ -24,15 +24,17 @@ class ProgramStepper:
     def __init__(self, path: Path, cell_name: str | None, commander: Commander, J_start: np.ndarray,
                  state: ProgramState, speed_pct: float, io_path: Path | None = None):
         from armtwin.cell import load_cell
+        from armtwin.cell.cell_io import load_cell_io
         from armtwin.cell.programs import cell_frames, default_io_path
         from armtwin.model import load_robot
-        from armtwin.tp.interpreter import IOScript, VirtualController
+        from armtwin.tp.interpreter import VirtualController
         from armtwin.tp.parse import parse_file
 
         self.program = parse_file(path)
         cell = load_cell(cell_name)
-        io = IOScript.load(io_path if io_path is not None else default_io_path())
-        self.tp = VirtualController(self.program, load_robot(cell.robot), cell_frames(cell), io, folder=path.parent,
+        robot = load_robot(cell.robot)
+        io = load_cell_io(cell, io_path if io_path is not None else default_io_path()).io_script()
+        self.tp = VirtualController(self.program, robot, cell_frames(cell, robot), io, folder=path.parent,
                                     J_start=np.asarray(J_start, dtype=float))
         self.commander, self.state, self.speed_pct = commander, state, speed_pct
         self.lines = path.read_text(encoding="utf-8", errors="replace").splitlines()

@@ -1,0 +1,174 @@
+"""The cell's I/O: how the cell answers the robot's outputs, and the signal events of a run.
+
+Two sources, each fact in one: the stations' rules and timing come from the cell file's [[station]] tables
+(cell/stations.py, `station_rules`); the I/O script adds the inputs at the start ([initial]), the named signals
+the cycle is measured by ([signals]) and rules for whatever the cell file does not model ([[rule]]). A script
+rule that sets a signal a station drives is refused: the station's timing would live in two places.
+
+The events of a run are replayed from the outputs its trace sets, by the virtual controller's rule semantics
+(a rule fires when its `when` signal changes to the value).
+"""
+
+from __future__ import annotations
+
+import heapq
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from armtwin.cell.stations import Signal, StationRule, station_rules
+from armtwin.errors import InputError
+
+_SET = re.compile(r"^([A-Z]+)\[(\d+)(?::[^\]]*)?\]=(ON|OFF)$")
+#: The [signals] table of the I/O script: the signals the charge's cooling and the line model are timed by.
+SIGNALS = {
+    "charge_gripper": "the gripper that holds the charge: ON when it grips, OFF when it releases it in the mould",
+    "mould_closed": "ON when the press has closed on the charge",
+    "press_start": "the output that starts the press cycle",
+    "press_busy": "ON while the press cycle runs, OFF when the mould is open again",
+    "part_gripper": "the gripper of task 2: OFF when the formed part is released on the conveyor",
+    "conveyor_running": "ON while conveyor 3 carries the part away",
+    "oven_door_open": "ON while the oven buffer's door is open",
+}
+
+
+@dataclass(frozen=True)
+class CellIO:
+    """The cell's I/O as the virtual controller and the cycle read it: initial inputs, every rule (the stations'
+    first, then the script's), and the named signals ([signals]; empty when the script has none)."""
+
+    initial: dict
+    rules: tuple[StationRule, ...]
+    signals: dict[str, tuple[str, int]]
+    source: str = ""
+
+    def signal(self, name: str) -> tuple[str, int]:
+        if name not in self.signals:
+            raise InputError(f"{self.source}: signals.{name}: missing ({SIGNALS[name]})")
+        return self.signals[name]
+
+    def io_script(self):
+        """The rules as the virtual controller runs them (tp/io_script.py)."""
+        from armtwin.tp.io_script import IORule, IOScript
+
+        return IOScript(dict(self.initial), tuple(IORule(r.when, r.then, r.after_s) for r in self.rules))
+
+
+def _signal(text, where: str) -> Signal:
+    m = re.match(r"^\s*([A-Z]+)\[(\d+)\]\s*=\s*(ON|OFF)\s*$", str(text))
+    if not m:
+        raise InputError(f"{where}: {text!r} is not a signal like DI[100]=ON")
+    return m.group(1), int(m.group(2)), 1.0 if m.group(3) == "ON" else 0.0
+
+
+def _port(text, where: str) -> tuple[str, int]:
+    port, index, _ = _signal(f"{text}=ON", where)
+    return port, index
+
+
+def load_cell_io(cell, path: Path | None) -> CellIO:
+    """The cell's stations' rules and the I/O script at `path` (None: the stations alone)."""
+    stations = tuple(rule for s in cell.stations for rule in station_rules(s))
+    driven = {rule.then[:2]: s.name for s in cell.stations for rule in station_rules(s)}
+    if path is None:
+        return CellIO({}, stations, {}, cell.source)
+    try:
+        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise InputError(f"{path}: cannot read the I/O script: {exc}") from None
+    initial = {}
+    for key, value in data.get("initial", {}).items():
+        port, index, v = _signal(f"{key}={value}", f"{path}: initial")
+        initial[port, index] = v
+    rules = []
+    for k, rule in enumerate(data.get("rule", [])):
+        where = f"{path}: rule {k + 1}"
+        if not isinstance(rule, dict) or "when" not in rule or "then" not in rule:
+            raise InputError(f"{where}: needs 'when' and 'then'")
+        if ("station" in rule) != ("activity" in rule):
+            raise InputError(f"{where}: a station rule needs both 'station' and 'activity'")
+        after = rule.get("after_s", 0.0)
+        if isinstance(after, bool) or not isinstance(after, (int, float)) or after < 0:
+            raise InputError(f"{where}: after_s must be a number of seconds >= 0")
+        then = _signal(rule["then"], where)
+        if then[:2] in driven:
+            raise InputError(f"{where}: sets {then[0]}[{then[1]}], which the station {driven[then[:2]]} of "
+                             f"{cell.source} drives; its rules and timing are the cell file's [[station]] "
+                             "(remove the rule, or the signal from the station)")
+        rules.append(StationRule(_signal(rule["when"], where), then, float(after), rule.get("station"),
+                                 rule.get("activity")))
+    table = data.get("signals", {})
+    unknown = set(table) - set(SIGNALS)
+    if unknown:
+        raise InputError(f"{path}: signals: unknown name(s) {', '.join(sorted(unknown))} (known: {', '.join(SIGNALS)})")
+    signals = {key: _port(value, f"{path}: signals.{key}") for key, value in table.items()}
+    return CellIO(initial, stations + tuple(rules), signals, str(path))
+
+
+Event = tuple[float, Signal, StationRule | None]
+
+
+@dataclass(frozen=True)
+class Activity:
+    """One bar of the Gantt chart: who, what, when (s). `line` is the program line for the robot's bars."""
+
+    resource: str
+    name: str
+    start_s: float
+    end_s: float
+    kind: str = ""
+    line: int = 0
+    program: str = ""
+
+    @property
+    def duration_s(self) -> float:
+        return self.end_s - self.start_s
+
+
+def replay(trace, io: CellIO) -> tuple[list[Activity], list[Event]]:
+    """The stations' activities and every signal event (time, signal, the rule that set it or None for the
+    robot), from the outputs the trace sets, by the virtual controller's rule semantics."""
+    state = dict(io.initial)
+    heap: list = []
+    events, activities = [], []
+    count = 0
+
+    def set_(signal: Signal, t: float, rule: StationRule | None):
+        nonlocal count
+        port, index, value = signal
+        before = state.get((port, index), 0.0)
+        state[port, index] = value
+        events.append((t, signal, rule))
+        if before == value:
+            return
+        for r in io.rules:
+            if r.when == signal:
+                count += 1
+                heapq.heappush(heap, (t + r.after_s, count, r, t))
+
+    def advance(until: float):
+        while heap and heap[0][0] <= until:
+            t, _, rule, started = heapq.heappop(heap)
+            if rule.station is not None:
+                activities.append(Activity(rule.station, rule.activity, started, t, "station"))
+            set_(rule.then, t, rule)
+
+    for entry in trace:
+        m = _SET.match(entry.text.strip())
+        if m and entry.kind not in ("remark", "commented"):
+            advance(entry.start)
+            set_((m.group(1), int(m.group(2)), 1.0 if m.group(3) == "ON" else 0.0), entry.start, None)
+    advance(float("inf"))
+    return activities, events
+
+
+def signal_at(io: CellIO, events: list[Event], port: tuple[str, int], t: float) -> bool:
+    """Whether the signal is ON at time t (the replayed events; the initial value before the first)."""
+    value = io.initial.get(port, 0.0)
+    for te, signal, _ in sorted(events, key=lambda e: e[0]):
+        if te > t:
+            break
+        if signal[:2] == port:
+            value = signal[2]
+    return bool(value)
