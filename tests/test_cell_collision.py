@@ -223,36 +223,36 @@ def _thesis_cell_with(tmp_path, extra: str, replace: tuple[str, str] | None = No
 
 
 def test_a_program_line_that_collides_is_an_error_and_the_controller_stops_there(tmp_path):
-    from armtwin.cell.programs import builtin_program_path, check_files, default_io_path, run_program
+    from armtwin.cell.programs import builtin_program_path, check_files, default_io_path, resolve, run_program
 
     cell = _thesis_cell_with(tmp_path, '\n[[obstacle]]\nname = "pillar"\nshape = "cylinder"\n'
                                        'size_mm = [100.0, 1400.0]\npose = [1500.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n')
-    report = check_files([builtin_program_path()], str(cell))
+    report = check_files([builtin_program_path()], resolve(None, str(cell)))
     assert not report["ok"]
     first = report["diagnostics"][0]
     assert first["code"] == "collision" and first["line"] == 47 and "pillar" in first["message"]
-    run = run_program(builtin_program_path(), str(cell), default_io_path())
+    run = run_program(builtin_program_path(), resolve(None, str(cell)), default_io_path())
     stop = run.summary["stopped_by_cell"]
     assert stop["line"] == 47 and stop["pair"][1] == "pillar" and stop["distance_mm"] < 0
     assert run.summary["lines"][-1]["line"] == 47  # nothing after the colliding line ran
 
 
 def test_the_press_may_not_close_with_the_arm_in_its_withdrawal_zone(tmp_path):
-    from armtwin.cell.programs import builtin_program_path, default_io_path, run_program
+    from armtwin.cell.programs import builtin_program_path, default_io_path, resolve, run_program
 
     # Widen the zone towards the robot so that it holds P9 (X 1650), where the program closes the press.
     zone = ("zone = { shape = \"box\", size_mm = [700.0, 700.0, 1380.0], pose = [2250.0, 0.0, 710.0, 0.0, 0.0, 0.0] }",
             "zone = { shape = \"box\", size_mm = [1400.0, 700.0, 1380.0], pose = [1900.0, 0.0, 710.0, 0.0, 0.0, 0.0] }")
     cell = _thesis_cell_with(tmp_path, "", zone)
-    run = run_program(builtin_program_path(), str(cell), default_io_path())
+    run = run_program(builtin_program_path(), resolve(None, str(cell)), default_io_path())
     zones = [c for c in run.summary["collisions"] if c["code"] == "zone"]
     assert zones and zones[0]["text"].startswith("DO[101]=ON") and zones[0]["pair"][1] == "press"
 
 
 def test_the_thesis_program_runs_clear_of_the_thesis_cell():
-    from armtwin.cell.programs import builtin_program_path, default_io_path, run_program
+    from armtwin.cell.programs import builtin_program_path, default_io_path, resolve, run_program
 
-    run = run_program(builtin_program_path(), None, default_io_path())
+    run = run_program(builtin_program_path(), resolve(), default_io_path())
     assert run.summary["collisions"] == [] and run.summary["stopped_by_cell"] is None
 
 
@@ -276,5 +276,5 @@ def test_the_cell_picture_is_drawn(tmp_path, thesis):
     from armtwin.report.cell_figures import cell_figure
 
     cell, world, _ = thesis
-    path = cell_figure(cell, np.zeros(6), tmp_path / "cell.png", world=world)
+    path = cell_figure(cell, world, np.zeros(6), tmp_path / "cell.png")
     assert path.stat().st_size > 10_000

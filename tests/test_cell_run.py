@@ -8,6 +8,7 @@ import pytest
 
 from armtwin.cell import load_cell
 from armtwin.cell.cycle import run_cycle
+from armtwin.cell.programs import resolve
 from armtwin.cell.tradeoff import cycle_surroundings, transfer_tradeoff
 
 ARMTWIN = [sys.executable, "-m", "armtwin"]
@@ -18,7 +19,7 @@ def run(*args):
 
 
 def test_tradeoff_slower_is_gentler_and_cooler():
-    cycle = run_cycle()
+    cycle = run_cycle(resolve())
     surroundings = cycle_surroundings(cycle)
     assert surroundings.before_s == pytest.approx(0.5)  # the program's WAIT .50 after the grip
     curve = transfer_tradeoff(load_cell(), surroundings, limits=(0.5, 2.0, 5.0))
@@ -67,7 +68,7 @@ def test_planned_transfer_cycle_keeps_the_charge_within_its_limit(tmp_path):
     from armtwin.dynamics import Payload, build_dynamics
     from armtwin.model import load_robot
 
-    cycle = planned_transfer_cycle(tmp_path)
+    cycle = planned_transfer_cycle(tmp_path, resolve())
     assert (tmp_path / "TRANSFER.LS").read_text(encoding="latin-1").startswith("/PROG  TRANSFER")
     robot = load_robot()
     tool = robot.tool("gripper")

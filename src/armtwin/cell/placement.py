@@ -1,15 +1,19 @@
 """Where to put the robot: a reachability and manipulability map of the cell's positions over the floor, and the
-base position and yaw within a floor area that minimise the cycle, subject to reach (with the cell's CONFIG),
-the joint limits, collision with the stations and the cell's clearance (the thesis placed its robot by hand in
-Visual Components).
+base position and yaw within a floor area that minimise the cycle the robot runs, subject to reach (with the
+cell's CONFIG), the joint limits, collision with the stations and the cell's clearance (the thesis placed its
+robot by hand in Visual Components).
 
-The cycle is measured, for every candidate, as the sum of the time-optimal synchronised joint moves (each
-joint's trapezoid at its datasheet speed and drive acceleration; the slowest joint sets the time) through the
-cell's positions in the order of the file (the order the thesis's program visits them), back to the first:
-a quick and monotone stand-in for the planned cycle, which is then planned in full (TOPP-RA transfer) for the
-thesis's placement and the optimum. A candidate base is a transform T_world_robot of the robot's WORLD in the
-cell's WORLD (x, y on the floor, yaw about the vertical); the cell is then seen from the moved robot
-(`moved_cell`), so every other part of armtwin works on it unchanged.
+The search is coarse, then fine. Every candidate of the grid is measured on a stand-in: the sum of the
+time-optimal synchronised joint moves (each joint's trapezoid at its datasheet speed and drive acceleration;
+the slowest joint sets the time) through the cell's positions in the order of the file (the order the thesis's
+program visits them), back to the first, with every position reachable and clear. The `refine` best of them
+and the file's placement are then measured on the planned cycle (`planned_cycle`): the hot transfer as
+`plan transfer` plans it (TOPP-RA under the joint, torque, TCP-speed and charge limits, collision-free around
+the cell), and every other move of the tour timed by TOPP-RA under the same limits, each checked along its
+motion against the cell's clearance; the best base is the one with the shortest planned cycle. A candidate base
+is a transform T_world_robot of the robot's WORLD in the cell's WORLD (x, y on the floor, yaw about the
+vertical); the cell is then seen from the moved robot (`moved_cell`), so every other part of armtwin works on
+it unchanged.
 """
 
 from __future__ import annotations
@@ -23,16 +27,18 @@ from armtwin.cell.collision import compute_distances
 from armtwin.cell.model import Cell
 from armtwin.cell.spheres import sphere_clearance
 from armtwin.cell.world import CollisionModel, cell_world
-from armtwin.errors import InputError
+from armtwin.errors import ArmtwinError, InputError
 from armtwin.kinematics import ik_batch, jacobian, manipulability
-from armtwin.model import load_robot
+from armtwin.model.robot import RobotModel
 
 
 @dataclass(frozen=True)
 class Placement:
     """One candidate base: offset (m) and yaw (rad) from where the cell file has the robot; whether every
-    position is reachable and clear; the cycle measure (s), the smallest manipulability over the positions,
-    the smallest clearance over them (m, exact), and how many positions are reachable."""
+    position is reachable and clear; the stand-in cycle (s), the smallest manipulability over the positions,
+    the smallest clearance over them (m, exact), and how many positions are reachable. A refined candidate also
+    has its planned cycle and hot transfer (s) and the smallest clearance along the planned moves (m); `why`
+    says what fails."""
 
     x_m: float
     y_m: float
@@ -43,12 +49,25 @@ class Placement:
     min_clearance_m: float
     reachable: int
     why: str = ""
+    planned_cycle_s: float | None = None
+    transfer_s: float | None = None
+    planned_clearance_m: float | None = None
+
+    @property
+    def refined(self) -> bool:
+        return self.planned_cycle_s is not None
 
     def as_dict(self) -> dict:
+        """JSON: mm and deg; a value that was not measured or cannot be (out of reach, no plan) is null."""
+        def value(v, scale=1.0):
+            return float(v) * scale if v is not None and np.isfinite(v) else None
+
         return {"x_mm": float(self.x_m) * 1000.0, "y_mm": float(self.y_m) * 1000.0,
-                "yaw_deg": float(np.degrees(self.yaw_rad)), "feasible": self.feasible, "cycle_s": float(self.cycle_s),
+                "yaw_deg": float(np.degrees(self.yaw_rad)), "feasible": self.feasible, "cycle_s": value(self.cycle_s),
                 "min_manipulability": float(self.min_manipulability),
-                "min_clearance_mm": float(self.min_clearance_m) * 1000.0, "reachable": self.reachable, "why": self.why}
+                "min_clearance_mm": value(self.min_clearance_m, 1000.0), "reachable": self.reachable, "why": self.why,
+                "planned_cycle_s": value(self.planned_cycle_s), "transfer_s": value(self.transfer_s),
+                "planned_min_clearance_mm": value(self.planned_clearance_m, 1000.0)}
 
 
 def base_transform(x: float, y: float, yaw: float) -> np.ndarray:
@@ -122,34 +141,117 @@ def evaluate(cell: Cell, world: CollisionModel, x: float, y: float, yaw: float, 
 
 
 @dataclass(frozen=True)
+class PlannedCycle:
+    """The planned cycle at one base: its duration (s), the hot transfer's (s), the smallest clearance along
+    the planned moves (m), or why it cannot be planned."""
+
+    cycle_s: float
+    transfer_s: float
+    min_clearance_m: float
+    why: str = ""
+
+
+def tour_moves(cell: Cell, names: list[str]) -> list[tuple[str, str]]:
+    """The moves of the tour through `names` and back to the first, less those inside the hot transfer."""
+    inside = set(zip(cell.transfer.names[:-1], cell.transfer.names[1:]))
+    tour = list(zip(names, names[1:] + names[:1]))
+    return [(a, b) for a, b in tour if (a, b) not in inside]
+
+
+def planned_cycle(cell: Cell, robot: RobotModel, world: CollisionModel, T_world_robot: np.ndarray, dyn,
+                  names: list[str]) -> PlannedCycle:
+    """The cycle the robot runs at the base T_world_robot (module docstring): the planned hot transfer plus the
+    other moves of the tour, each time-optimal under the joint, torque, TCP-speed and charge limits and planned
+    around the cell where the straight joint move would not keep its clearance (cell/free_transfer.py)."""
+    from armtwin.cell.collision import CellCollision
+    from armtwin.cell.free_transfer import collision_free_motion
+    from armtwin.cell.planner import NoPath
+    from armtwin.cell.transfer import plan_hot_transfer
+    from armtwin.trajectory.topp import Limits, time_optimal
+
+    moved = moved_cell(cell, T_world_robot)
+    try:
+        plan = plan_hot_transfer(moved, robot=robot)
+    except (NoPath, ArmtwinError) as exc:
+        return PlannedCycle(np.inf, np.inf, -np.inf, f"no hot transfer: {exc}")
+    s = plan.summary
+    if not (s["feasible"] and s["clearance_ok"]):
+        return PlannedCycle(np.inf, s["duration_s"], s["min_clearance_mm"] / 1000.0,
+                            "the hot transfer breaks a limit or the cell's clearance")
+    here = placed(world, T_world_robot)
+    limits = Limits(payload_accel=cell.charge_accel_limit, tcp_speed=robot.tcp_speed)
+    tool = robot.tool(cell.tool)
+    total, closest = s["duration_s"], s["min_clearance_mm"] / 1000.0
+    for a, b in tour_moves(cell, names):
+        Ja = ik_batch(robot, moved.pose(a)[None], tool=tool, config=cell.config)[0][0]
+        Jb = ik_batch(robot, moved.pose(b)[None], near=Ja, tool=tool, config=cell.config)[0][0]
+        if np.linalg.norm(Jb - Ja) < 1e-9:
+            continue
+        try:
+            motion = collision_free_motion(here, np.vstack([Ja, Jb]), (0, 1),
+                                           lambda w: time_optimal(dyn, w, limits))
+        except (CellCollision, NoPath) as exc:
+            return PlannedCycle(np.inf, s["duration_s"], closest, f"no move {a} → {b} keeps the clearance: {exc}")
+        closest = min(closest, motion.clearance.min_clearance_m)
+        total += motion.trajectory.duration
+    return PlannedCycle(total, s["duration_s"], closest)
+
+
+@dataclass(frozen=True)
 class PlacementStudy:
-    """The thesis's (the file's) placement, the best one found, and every candidate of the grid."""
+    """The thesis's (the file's) placement, the best one found, every candidate of the grid (stand-in), and the
+    refined ones (planned cycle), the file's first."""
 
     current: Placement
     best: Placement
     candidates: tuple[Placement, ...]
     positions: tuple[str, ...]
+    refined: tuple[Placement, ...] = ()
 
 
-def optimise_placement(cell: Cell, area_m: float = 0.4, step_m: float = 0.1, yaw_deg: float = 20.0,
-                       yaw_step_deg: float = 10.0) -> PlacementStudy:
+def optimise_placement(cell: Cell, robot: RobotModel, area_m: float = 0.4, step_m: float = 0.1,
+                       yaw_deg: float = 20.0, yaw_step_deg: float = 10.0, refine: int = 4) -> PlacementStudy:
     """Every base on a grid of ±area_m around the file's placement (step_m apart) and yaw within ±yaw_deg
-    (yaw_step_deg apart); the feasible one with the shortest cycle (ties: the larger manipulability)."""
+    (yaw_step_deg apart) on the stand-in; the `refine` feasible ones with the shortest stand-in cycle and the
+    file's on the planned cycle; the best is the refined one with the shortest planned cycle (ties: the larger
+    manipulability)."""
+    from armtwin.dynamics import Payload, build_dynamics
+
     for name, value in (("area", area_m), ("step", step_m), ("yaw step", yaw_step_deg)):
         if not (np.isfinite(value) and value > 0):
             raise InputError(f"the placement {name} must be a positive number, got {value}")
     if not (np.isfinite(yaw_deg) and yaw_deg >= 0):
         raise InputError(f"the placement yaw range must be >= 0 deg, got {yaw_deg}")
-    load_robot(cell.robot)
-    world = cell_world(cell)
+    if isinstance(refine, bool) or not isinstance(refine, int) or refine < 1:
+        raise InputError(f"the number of candidates to refine must be a whole number >= 1, got {refine}")
+    world = cell_world(cell, robot)
     names = list(cell.positions)
     offsets = np.arange(-area_m, area_m + 1e-9, step_m)
     yaws = np.radians(np.arange(-yaw_deg, yaw_deg + 1e-9, yaw_step_deg)) if yaw_deg > 0 else np.zeros(1)
     candidates = tuple(evaluate(cell, world, x, y, yaw, names) for x in offsets for y in offsets for yaw in yaws)
     current = evaluate(cell, world, 0.0, 0.0, 0.0, names)
-    feasible = [c for c in candidates if c.feasible] + ([current] if current.feasible else [])
-    best = min(feasible, key=lambda c: (round(c.cycle_s, 6), -c.min_manipulability)) if feasible else current
-    return PlacementStudy(current, best, candidates, tuple(names))
+    ranked = sorted((c for c in candidates if c.feasible and not _same_base(c, current)),
+                    key=lambda c: (round(c.cycle_s, 6), -c.min_manipulability))
+    tool = robot.tool(cell.tool)
+    dyn = build_dynamics(robot, tool, Payload.at_tcp(cell.charge_kg, tool))
+    refined = tuple(_refined(cell, robot, world, dyn, c, names) for c in ([current] if current.feasible else [])
+                    + ranked[:refine])
+    current = next((r for r in refined if _same_base(r, current)), current)
+    feasible = [r for r in refined if r.feasible]
+    best = min(feasible, key=lambda c: (round(c.planned_cycle_s, 6), -c.min_manipulability)) if feasible else current
+    return PlacementStudy(current, best, candidates, tuple(names), refined)
+
+
+def _same_base(a: Placement, b: Placement) -> bool:
+    return abs(a.x_m - b.x_m) < 1e-9 and abs(a.y_m - b.y_m) < 1e-9 and abs(a.yaw_rad - b.yaw_rad) < 1e-9
+
+
+def _refined(cell, robot, world, dyn, p: Placement, names) -> Placement:
+    """The candidate with its planned cycle; infeasible (with why) when that cannot be planned."""
+    T = base_transform(p.x_m, p.y_m, p.yaw_rad) @ world.T_world_robot
+    c = planned_cycle(cell, robot, world, T, dyn, names)
+    return replace(p, feasible=not c.why, why=c.why, planned_cycle_s=float(c.cycle_s), transfer_s=float(c.transfer_s),
+                   planned_clearance_m=float(c.min_clearance_m))
 
 
 def reach_map(study: PlacementStudy, yaw_rad: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

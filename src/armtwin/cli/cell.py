@@ -69,15 +69,17 @@ def cell_place(
     step: float = typer.Option(100.0, "--step", help="grid step of the base position, mm"),
     yaw: float = typer.Option(20.0, "--yaw", help="search the base's yaw within ± this many degrees"),
     yaw_step: float = typer.Option(10.0, "--yaw-step", help="grid step of the yaw, degrees"),
+    refine: int = typer.Option(3, "--refine", help="how many of the best stand-in bases to plan the cycle at (1-50)"),
     plot: Optional[Path] = typer.Option(None, "--plot", help="folder for the reachability/manipulability map PNG"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object (full double precision)"),
 ):
-    """Where to put the robot: reach and manipulability over the floor, and the base that minimises the cycle."""
+    """Where to put the robot: reach and manipulability over the floor, and the base that minimises the planned
+    cycle (a stand-in over the grid, the planned cycle at the best bases and the file's)."""
     from armtwin.cell.collision import CellCollision
     from armtwin.cell.planner import NoPath
 
     try:
-        summary = _placement(cell, area, step, yaw, yaw_step, plot)
+        summary = _placement(cell, area, step, yaw, yaw_step, refine, plot)
     except (CellCollision, NoPath) as exc:
         err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
         raise typer.Exit(EXIT_NO) from None
@@ -88,46 +90,59 @@ def cell_place(
     if as_json:
         print(json.dumps(summary))
         return
-    table = Table(title=f"placement of the robot in {summary['cell']} ({summary['candidates']} candidates)")
-    for name in ("base", "X mm", "Y mm", "yaw deg", "cycle s", "min manipulability", "min clearance mm",
-                 "transfer s"):
+    table = Table(title=f"placement of the robot in {summary['cell']} ({summary['candidates']} candidates, "
+                        f"{len(summary['refined'])} planned)")
+    for name in ("base", "X mm", "Y mm", "yaw deg", "planned cycle s", "hot transfer s", "stand-in s",
+                 "min manipulability", "min clearance mm"):
         table.add_column(name, justify="right" if name != "base" else "left")
-    for label, key in (("thesis (the file's)", "current"), ("best found", "best")):
-        p = summary[key]
-        table.add_row(label, f"{p['x_mm']:.0f}", f"{p['y_mm']:.0f}", f"{p['yaw_deg']:.0f}", f"{p['cycle_s']:.3f}",
-                      f"{p['min_manipulability']:.3f}", f"{p['min_clearance_mm']:.1f}", f"{summary['transfer_' + key + '_s']:.3f}")
+    rows = [("thesis (the file's)", summary["current"]), ("best found", summary["best"])]
+    rows += [("planned", p) for p in summary["refined"] if p not in (summary["current"], summary["best"])]
+    for label, p in rows:
+        shown = [_shown(p[key], digits) for key, digits in (("planned_cycle_s", 3), ("transfer_s", 3), ("cycle_s", 3),
+                                                             ("min_manipulability", 3), ("planned_min_clearance_mm", 1))]
+        table.add_row(label, f"{p['x_mm']:.0f}", f"{p['y_mm']:.0f}", f"{p['yaw_deg']:.0f}", *shown)
     out.print(table)
-    out.print(f"the cycle measure (synchronised joint moves through {len(summary['positions'])} positions) is "
-              f"{summary['cycle_gain_s']:.3f} s shorter at the best base", markup=False, highlight=False)
+    for p in summary["refined"]:
+        if p["why"]:
+            out.print(f"at X {p['x_mm']:.0f} Y {p['y_mm']:.0f} mm, yaw {p['yaw_deg']:.0f}°: {p['why']}",
+                      markup=False, highlight=False)
+    if summary["cycle_gain_s"] is not None:
+        out.print(f"the planned cycle (the hot transfer and the tour through {len(summary['positions'])} positions) "
+                  f"is {summary['cycle_gain_s']:.3f} s shorter at the best base", markup=False, highlight=False)
     if plot is not None:
         out.print(f"wrote {summary['figure']}")
 
 
-def _placement(cell_name, area_mm, step_mm, yaw_deg, yaw_step_deg, plot) -> dict:
-    from armtwin.cell import load_cell
+def _shown(value, digits: int) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def _placement(cell_name, area_mm, step_mm, yaw_deg, yaw_step_deg, refine, plot) -> dict:
     from armtwin.cell.collision import CellCollision
-    from armtwin.cell.placement import base_transform, moved_cell, optimise_placement, reach_map
-    from armtwin.cell.transfer import plan_hot_transfer
+    from armtwin.cell.placement import optimise_placement, reach_map
+    from armtwin.cell.programs import resolve
     from armtwin.conventions import mm_to_m
     from armtwin.errors import InputError
 
     for option, value, unit in (("--area", area_mm, "mm"), ("--step", step_mm, "mm"), ("--yaw-step", yaw_step_deg, "deg")):
         if not (np.isfinite(value) and value > 0):
             raise InputError(f"{option} must be a positive number of {unit}, got {value:g}")
-    cell = load_cell(cell_name)
-    study = optimise_placement(cell, mm_to_m(area_mm), mm_to_m(step_mm), yaw_deg, yaw_step_deg)
+    if not 1 <= refine <= 50:
+        raise InputError(f"--refine must be 1..50 bases, got {refine}")
+    setting = resolve(None, cell_name)
+    study = optimise_placement(setting.cell, setting.robot, mm_to_m(area_mm), mm_to_m(step_mm), yaw_deg,
+                               yaw_step_deg, refine)
     if not study.best.feasible:
         raise CellCollision(f"no feasible base in ±{area_mm:g} mm, ±{yaw_deg:g}°: at the file's, {study.current.why}",
                             ("", ""), study.current.min_clearance_m)
-    transfer = {}
-    for key, p in (("current", study.current), ("best", study.best)):
-        moved = moved_cell(cell, base_transform(p.x_m, p.y_m, p.yaw_rad))
-        transfer[key] = plan_hot_transfer(moved).summary["duration_s"] if p.feasible else float("nan")
     x, y, frac, w = reach_map(study)
-    summary = {"cell": cell.name, "positions": list(study.positions), "candidates": len(study.candidates),
+    summary = {"cell": setting.cell.name, "positions": list(study.positions), "candidates": len(study.candidates),
                "current": study.current.as_dict(), "best": study.best.as_dict(),
-               "cycle_gain_s": study.current.cycle_s - study.best.cycle_s,
-               "transfer_current_s": transfer["current"], "transfer_best_s": transfer["best"],
+               "refined": [p.as_dict() for p in study.refined],
+               "cycle_gain_s": study.current.planned_cycle_s - study.best.planned_cycle_s if study.current.feasible
+               else None,
+               "transfer_current_s": study.current.as_dict()["transfer_s"],
+               "transfer_best_s": study.best.transfer_s,
                "map": {"x_mm": (x * 1000).tolist(), "y_mm": (y * 1000).tolist(), "reachable_share": frac.tolist(),
                        "min_manipulability": [None if np.isnan(v) else float(v) for v in w]}}
     if plot is not None:

@@ -173,12 +173,17 @@ def _placement_section(result, folder: Path) -> str:
     rows = []
     for label, p in (("the cell file's (the thesis's)", study.current), ("the best found", study.best)):
         d = p.as_dict()
-        rows.append([label, f"{d['x_mm']:.0f}", f"{d['y_mm']:.0f}", f"{d['yaw_deg']:.0f}", f"{d['cycle_s']:.3f}",
-                     f"{d['min_manipulability']:.3f}", f"{d['min_clearance_mm']:.1f}"])
+        rows.append([label, f"{d['x_mm']:.0f}", f"{d['y_mm']:.0f}", f"{d['yaw_deg']:.0f}", f"{d['planned_cycle_s']:.3f}",
+                     f"{d['transfer_s']:.3f}", f"{d['cycle_s']:.3f}", f"{d['min_manipulability']:.3f}",
+                     f"{d['planned_min_clearance_mm']:.1f}"])
     return (figure(placement_figure(study, folder / "placement.png"), "reachability and manipulability of the cell's "
                    "positions over the floor")
-            + table(["base", "X mm", "Y mm", "yaw deg", "cycle measure s", "min manipulability", "min clearance mm"], rows)
-            + f"<p>{len(study.candidates)} candidate bases within ±400 mm and ±20° of the file's (cell/placement.py, "
+            + table(["base", "X mm", "Y mm", "yaw deg", "planned cycle s", "hot transfer s", "stand-in s",
+                     "min manipulability", "min clearance mm"], rows)
+            + f"<p>{len(study.candidates)} candidate bases within ±400 mm and ±20° of the file's on the stand-in "
+              f"(synchronised joint moves), the {len(study.refined)} best of them and the file's on the planned "
+              "cycle: the hot transfer as `plan transfer` plans it and every other move of the tour, time-optimal "
+              "under the joint, torque and charge limits and collision-free (cell/placement.py, "
               "`armtwin cell place`).</p>")
 
 

@@ -117,7 +117,8 @@ def placement_figure(study, path: Path) -> Path:
         ax.set_ylabel("base offset Y (mm)")
         ax.set_aspect("equal")
         ax.legend(loc="lower left", fontsize=8)
-    fig.suptitle(f"placement: cycle {study.current.cycle_s:.2f} s at the thesis's base, {study.best.cycle_s:.2f} s at the best")
+    fig.suptitle(f"placement: planned cycle {study.current.planned_cycle_s:.2f} s at the thesis's base, "
+                 f"{study.best.planned_cycle_s:.2f} s at the best")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
