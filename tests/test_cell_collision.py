@@ -13,7 +13,7 @@ from armtwin.cell.spheres import link_frames_compiled, sphere_clearance
 from armtwin.cell.stations import working_states
 from armtwin.cell.world import WRIST_PAIRS, build_collision_model
 from armtwin.conventions import pendant_to_serial
-from armtwin.errors import RobotFileError
+from armtwin.errors import InputError, RobotFileError
 from armtwin.kinematics import fk, ik_batch
 from armtwin.kinematics.fk import link_frames
 
@@ -256,15 +256,30 @@ def test_the_thesis_program_runs_clear_of_the_thesis_cell():
     assert run.summary["collisions"] == [] and run.summary["stopped_by_cell"] is None
 
 
-def test_placement_finds_a_base_no_worse_than_the_thesis_and_names_what_fails(thesis):
-    from armtwin.cell.placement import base_transform, evaluate, moved_cell, optimise_placement
+def test_placement_refines_on_the_planned_cycle_and_names_what_fails(thesis):
+    from armtwin.cell.placement import base_transform, evaluate, moved_cell, optimise_placement, tour_moves
+    from armtwin.cell.transfer import plan_hot_transfer
 
     cell, world, _ = thesis
-    study = optimise_placement(cell, area_m=0.1, step_m=0.1, yaw_deg=0.0)
+    study = optimise_placement(cell, ROBOT, area_m=0.1, step_m=0.1, yaw_deg=0.0, refine=1)
     assert len(study.candidates) == 9 and study.current.feasible
-    assert study.best.feasible and study.best.cycle_s <= study.current.cycle_s
+    assert len(study.refined) == 2 and study.refined[0] is study.current
+    # the refined measure is the planned cycle: at the file's base its hot transfer is plan transfer's own
+    assert study.current.transfer_s == pytest.approx(plan_hot_transfer(cell, robot=ROBOT).summary["duration_s"])
+    # the hot transfer, plus the tour's other moves (each at least as long as nothing): longer than the transfer
+    assert study.current.planned_cycle_s > study.current.transfer_s
+    assert ("P1", "P2") in tour_moves(cell, list(cell.positions)) and ("P2", "P3") not in tour_moves(cell, list(cell.positions))
+    assert study.best.feasible and study.best.planned_cycle_s <= study.current.planned_cycle_s
+    assert study.current.planned_clearance_m >= cell.geometry.clearance
+    # the stand-in ranks the grid; the refined best is chosen on the planned cycle, not on the stand-in
+    ranked = min((c for c in study.candidates if c.feasible and (c.x_m, c.y_m) != (0.0, 0.0)),
+                 key=lambda c: (round(c.cycle_s, 6), -c.min_manipulability))
+    assert (study.refined[1].x_m, study.refined[1].y_m) == (ranked.x_m, ranked.y_m)
     far = evaluate(cell, world, -1.2, 0.0, 0.0, list(cell.positions))
     assert not far.feasible and far.why.startswith("out of reach")
+    assert far.as_dict()["cycle_s"] is None  # no Infinity in the JSON
+    with pytest.raises(InputError, match="refine"):
+        optimise_placement(cell, ROBOT, refine=0)
     # The moved cell seen from a robot moved by T is the original moved by T⁻¹.
     T = base_transform(0.3, -0.2, 0.1)
     moved = moved_cell(cell, T)

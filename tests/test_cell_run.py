@@ -76,3 +76,17 @@ def test_planned_transfer_cycle_keeps_the_charge_within_its_limit(tmp_path):
     assert measured is None and 4.0 < planned <= load_cell().charge_accel_limit * 1.001
     assert "TRANSFER" in {a.program for a in cycle.activities if a.resource == "robot"}
     assert sum(a.duration_s for a in cycle.critical_path) == pytest.approx(cycle.cycle_time_s)
+
+
+def test_cell_place_json_compares_the_thesis_base_on_the_planned_cycle():
+    result = run("cell", "place", "--area", "100", "--step", "100", "--yaw", "0", "--refine", "1", "--json")
+    assert result.returncode == 0, result.stderr
+    s = json.loads(result.stdout)
+    assert s["candidates"] == 9 and len(s["refined"]) == 2 and s["refined"][0] == s["current"]
+    for p in (s["current"], s["best"]):
+        assert p["feasible"] and p["planned_cycle_s"] > p["transfer_s"] > 0.0
+        assert p["planned_min_clearance_mm"] >= 20.0
+    assert s["best"]["planned_cycle_s"] <= s["current"]["planned_cycle_s"]
+    assert s["cycle_gain_s"] == pytest.approx(s["current"]["planned_cycle_s"] - s["best"]["planned_cycle_s"])
+    bad = run("cell", "place", "--refine", "0")
+    assert bad.returncode == 2 and "--refine must be 1..50" in bad.stderr and "Traceback" not in bad.stderr

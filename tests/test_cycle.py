@@ -124,3 +124,30 @@ def test_clearance_follows_the_stations_states(cycle, tmp_path):
                     .replace('"DI[106]" = "ON"', '"DI[106]" = "OFF"'), encoding="utf-8")
     with pytest.raises(CellCollision, match="buffer_door"):
         run_cycle(resolve(), io_path=shut)
+
+
+def test_the_thesis_points_are_read_from_the_programs_pos(tmp_path):
+    """The cell file names PRESS_CYCLE; its /POS is the one place of P1..P17 (CELL_CYCLE and CELL_PLANNED, which a
+    controller needs whole, carry the same /POS)."""
+    from armtwin.cell.programs import builtin_program_path
+    from armtwin.conventions import xyzwpr_to_pose
+    from armtwin.tp.parse import parse_file
+
+    cell = load_cell()
+    assert "P1 =" not in CELL_TEXT and 'positions_program = "PRESS_CYCLE"' in CELL_TEXT
+    for name in ("PRESS_CYCLE", "CELL_CYCLE", "CELL_PLANNED"):
+        records = parse_file(builtin_program_path(name)).positions
+        assert len(records) == 17
+        for r in records:
+            g = r.groups[0]
+            T = cell.T_uframe @ xyzwpr_to_pose([g.value(k) for k in ("X", "Y", "Z", "W", "P", "R")])
+            assert np.allclose(cell.pose(f"P{r.index}"), T), (name, r.index)
+    assert np.allclose(cell.pose("P2")[:3, 3], [0.9, 1.6, 0.05])
+    with pytest.raises(RobotFileError, match=r"positions\.P2: P2 is also P\[2\] of PRESS_CYCLE's /POS"):
+        resolve(None, str(_cell_with(tmp_path, "[positions]\n", "[positions]\nP2 = [0, 0, 0, 0, 0, 0]\n")))
+    with pytest.raises(RobotFileError, match="cell.positions_program: no built-in program 'NO_SUCH'"):
+        resolve(None, str(_cell_with(tmp_path, '"PRESS_CYCLE"', '"NO_SUCH"')))
+    program = builtin_program_path("PRESS_CYCLE").read_text(encoding="latin-1").replace("UF : 1", "UF : 0", 1)
+    (tmp_path / "MINE.LS").write_text(program, encoding="latin-1")
+    with pytest.raises(RobotFileError, match=r"P\[1\]\): expected UF : 1"):
+        resolve(None, str(_cell_with(tmp_path, '"PRESS_CYCLE"', '"MINE.LS"')))

@@ -1,8 +1,9 @@
 """Cell: the constants of a production cell, read from a TOML file (cells/*.toml).
 
 Positions are given as the TP program gives them, X Y Z (mm) W P R (deg) in the cell's user frame, and held
-here as WORLD poses (m) of the TCP. Every field is checked; a bad file raises RobotFileError naming the file
-and the field.
+here as WORLD poses (m) of the TCP: in [positions], or read from the /POS of the cell's program
+(`[cell].positions_program`, P[n] as position Pn), so that a program's points are written once. Every field is
+checked; a bad file raises RobotFileError naming the file and the field.
 """
 
 from __future__ import annotations
@@ -89,12 +90,47 @@ def builtin_cells() -> list[str]:
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml") and not p.name.endswith("_io.toml"))
 
 
+def program_positions(f: Fields, cell: dict, folder: Path | None, config: Config) -> dict[str, np.ndarray]:
+    """The cartesian positions of `[cell].positions_program`'s /POS as X Y Z W P R (mm, deg) in UF 1, named Pn:
+    a built-in program's name (programs/NAME.LS) or a .LS file relative to the cell file. Each must be in UF 1
+    with the cell's CONFIG."""
+    from armtwin.errors import ParseError
+    from armtwin.tp.parse import parse_file
+
+    field = "cell.positions_program"
+    name = f.string(cell, field)
+    builtin = Path(str(resources.files("armtwin") / "programs" / f"{name}.LS"))
+    path = builtin if builtin.is_file() else (folder or Path(".")) / name
+    if not path.is_file():
+        f.fail(field, f"no built-in program {name!r} and no file {path}")
+    try:
+        program = parse_file(path)
+    except (ParseError, OSError) as exc:
+        f.fail(field, f"{path} does not parse: {exc}")
+    positions = {}
+    for record in program.positions:
+        group = record.groups[0]
+        where = f"{field} ({path.name} P[{record.index}])"
+        if not (group.cartesian and group.initialised):
+            f.fail(where, "expected an initialised cartesian position")
+        if group.uf != 1:
+            f.fail(where, f"expected UF : 1 (the cell's user frame), got UF : {group.uf}")
+        try:
+            same = Config.parse(group.config) == config
+        except InputError as exc:
+            f.fail(where, str(exc))
+        if not same:
+            f.fail(where, f"expected the cell's CONFIG '{config}', got '{group.config}'")
+        positions[f"P{record.index}"] = np.array([group.value(k) for k in ("X", "Y", "Z", "W", "P", "R")])
+    return positions
+
+
 def load_cell(name_or_path: str | Path | None = None) -> Cell:
     """A built-in cell by name (default: the thesis's) or a cell file by path."""
     name = DEFAULT_CELL if name_or_path is None else str(name_or_path)
     if name in builtin_cells():
-        text = (resources.files("armtwin") / "cells" / f"{name}.toml").read_text(encoding="utf-8")
-        return parse_cell(text, f"{name}.toml")
+        folder = resources.files("armtwin") / "cells"
+        return parse_cell((folder / f"{name}.toml").read_text(encoding="utf-8"), f"{name}.toml", Path(str(folder)))
     path = Path(name)
     if not path.is_file():
         raise RobotFileError(name, "file", f"no such cell file, and not a built-in cell ({', '.join(builtin_cells())})")
@@ -108,12 +144,19 @@ def parse_cell(text: str, source: str = "<cell>", folder: Path | None = None) ->
     cell = f.table(data, "cell")
     charge = f.table(data, "charge")
     T_uframe = xyzwpr_to_pose(f.vector(cell, "cell.uframe_xyzwpr", 6))
-    positions = {key: T_uframe @ xyzwpr_to_pose(f.vector(data["positions"], f"positions.{key}", 6))
-                 for key in f.table(data, "positions")}
     try:
         config = Config.parse(f.string(cell, "cell.config"))
     except InputError as exc:
         raise RobotFileError(source, "cell.config", str(exc)) from None
+    table = f.table(data, "positions", optional="positions_program" in cell)
+    written = {key: f.vector(table, f"positions.{key}", 6) for key in table}
+    if "positions_program" in cell:
+        read = program_positions(f, cell, folder, config)
+        for key in sorted(set(read) & set(written)):
+            f.fail(f"positions.{key}", f"{key} is also P[{key[1:]}] of {cell['positions_program']}'s /POS: "
+                                       "keep one (the program's)")
+        written = {**read, **written}
+    positions = {key: T_uframe @ xyzwpr_to_pose(xyzwpr) for key, xyzwpr in written.items()}
     table = f.table(data, "transfer")
     vias = table.get("vias", [])
     if not isinstance(vias, list) or not all(isinstance(v, str) for v in vias):
