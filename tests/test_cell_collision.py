@@ -13,7 +13,7 @@ from armtwin.cell.spheres import link_frames_compiled, sphere_clearance
 from armtwin.cell.stations import working_states
 from armtwin.cell.world import WRIST_PAIRS, build_collision_model
 from armtwin.conventions import pendant_to_serial
-from armtwin.errors import RobotFileError
+from armtwin.errors import InputError, RobotFileError
 from armtwin.kinematics import fk, ik_batch
 from armtwin.kinematics.fk import link_frames
 
@@ -223,48 +223,63 @@ def _thesis_cell_with(tmp_path, extra: str, replace: tuple[str, str] | None = No
 
 
 def test_a_program_line_that_collides_is_an_error_and_the_controller_stops_there(tmp_path):
-    from armtwin.cell.programs import builtin_program_path, check_files, default_io_path, run_program
+    from armtwin.cell.programs import builtin_program_path, check_files, default_io_path, resolve, run_program
 
     cell = _thesis_cell_with(tmp_path, '\n[[obstacle]]\nname = "pillar"\nshape = "cylinder"\n'
                                        'size_mm = [100.0, 1400.0]\npose = [1500.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n')
-    report = check_files([builtin_program_path()], str(cell))
+    report = check_files([builtin_program_path()], resolve(None, str(cell)))
     assert not report["ok"]
     first = report["diagnostics"][0]
     assert first["code"] == "collision" and first["line"] == 47 and "pillar" in first["message"]
-    run = run_program(builtin_program_path(), str(cell), default_io_path())
+    run = run_program(builtin_program_path(), resolve(None, str(cell)), default_io_path())
     stop = run.summary["stopped_by_cell"]
     assert stop["line"] == 47 and stop["pair"][1] == "pillar" and stop["distance_mm"] < 0
     assert run.summary["lines"][-1]["line"] == 47  # nothing after the colliding line ran
 
 
 def test_the_press_may_not_close_with_the_arm_in_its_withdrawal_zone(tmp_path):
-    from armtwin.cell.programs import builtin_program_path, default_io_path, run_program
+    from armtwin.cell.programs import builtin_program_path, default_io_path, resolve, run_program
 
     # Widen the zone towards the robot so that it holds P9 (X 1650), where the program closes the press.
     zone = ("zone = { shape = \"box\", size_mm = [700.0, 700.0, 1380.0], pose = [2250.0, 0.0, 710.0, 0.0, 0.0, 0.0] }",
             "zone = { shape = \"box\", size_mm = [1400.0, 700.0, 1380.0], pose = [1900.0, 0.0, 710.0, 0.0, 0.0, 0.0] }")
     cell = _thesis_cell_with(tmp_path, "", zone)
-    run = run_program(builtin_program_path(), str(cell), default_io_path())
+    run = run_program(builtin_program_path(), resolve(None, str(cell)), default_io_path())
     zones = [c for c in run.summary["collisions"] if c["code"] == "zone"]
     assert zones and zones[0]["text"].startswith("DO[101]=ON") and zones[0]["pair"][1] == "press"
 
 
 def test_the_thesis_program_runs_clear_of_the_thesis_cell():
-    from armtwin.cell.programs import builtin_program_path, default_io_path, run_program
+    from armtwin.cell.programs import builtin_program_path, default_io_path, resolve, run_program
 
-    run = run_program(builtin_program_path(), None, default_io_path())
+    run = run_program(builtin_program_path(), resolve(), default_io_path())
     assert run.summary["collisions"] == [] and run.summary["stopped_by_cell"] is None
 
 
-def test_placement_finds_a_base_no_worse_than_the_thesis_and_names_what_fails(thesis):
-    from armtwin.cell.placement import base_transform, evaluate, moved_cell, optimise_placement
+def test_placement_refines_on_the_planned_cycle_and_names_what_fails(thesis):
+    from armtwin.cell.placement import base_transform, evaluate, moved_cell, optimise_placement, tour_moves
+    from armtwin.cell.transfer import plan_hot_transfer
 
     cell, world, _ = thesis
-    study = optimise_placement(cell, area_m=0.1, step_m=0.1, yaw_deg=0.0)
+    study = optimise_placement(cell, ROBOT, area_m=0.1, step_m=0.1, yaw_deg=0.0, refine=1)
     assert len(study.candidates) == 9 and study.current.feasible
-    assert study.best.feasible and study.best.cycle_s <= study.current.cycle_s
+    assert len(study.refined) == 2 and study.refined[0] is study.current
+    # the refined measure is the planned cycle: at the file's base its hot transfer is plan transfer's own
+    assert study.current.transfer_s == pytest.approx(plan_hot_transfer(cell, robot=ROBOT).summary["duration_s"])
+    # the hot transfer, plus the tour's other moves (each at least as long as nothing): longer than the transfer
+    assert study.current.planned_cycle_s > study.current.transfer_s
+    assert ("P1", "P2") in tour_moves(cell, list(cell.positions)) and ("P2", "P3") not in tour_moves(cell, list(cell.positions))
+    assert study.best.feasible and study.best.planned_cycle_s <= study.current.planned_cycle_s
+    assert study.current.planned_clearance_m >= cell.geometry.clearance
+    # the stand-in ranks the grid; the refined best is chosen on the planned cycle, not on the stand-in
+    ranked = min((c for c in study.candidates if c.feasible and (c.x_m, c.y_m) != (0.0, 0.0)),
+                 key=lambda c: (round(c.cycle_s, 6), -c.min_manipulability))
+    assert (study.refined[1].x_m, study.refined[1].y_m) == (ranked.x_m, ranked.y_m)
     far = evaluate(cell, world, -1.2, 0.0, 0.0, list(cell.positions))
     assert not far.feasible and far.why.startswith("out of reach")
+    assert far.as_dict()["cycle_s"] is None  # no Infinity in the JSON
+    with pytest.raises(InputError, match="refine"):
+        optimise_placement(cell, ROBOT, refine=0)
     # The moved cell seen from a robot moved by T is the original moved by T⁻¹.
     T = base_transform(0.3, -0.2, 0.1)
     moved = moved_cell(cell, T)
@@ -276,5 +291,5 @@ def test_the_cell_picture_is_drawn(tmp_path, thesis):
     from armtwin.report.cell_figures import cell_figure
 
     cell, world, _ = thesis
-    path = cell_figure(cell, np.zeros(6), tmp_path / "cell.png", world=world)
+    path = cell_figure(cell, world, np.zeros(6), tmp_path / "cell.png")
     assert path.stat().st_size > 10_000

@@ -622,9 +622,9 @@ def tp_check(
     as_json: bool = JsonOpt,
 ):
     """Report what would fail or fault on a controller; exit 1 when there is an error."""
-    from armtwin.cell.programs import check_files
+    from armtwin.cell.programs import check_files, resolve
 
-    report = check_files(files, cell, robot)
+    report = check_files(files, resolve(robot, cell))
     if as_json:
         print(json.dumps(report))
     else:
@@ -669,7 +669,9 @@ def tp_run(
     """Run a program on the virtual controller: a trace of every line with its times. Exit 1 when the controller
     stops the program (an alarm, a line it cannot run faithfully, a WAIT nothing satisfies, the time cap)."""
     from armtwin.cell import load_cell
-    from armtwin.cell.programs import builtin_program_path, default_io_path, run_program
+    from dataclasses import replace
+
+    from armtwin.cell.programs import builtin_program_path, default_io_path, resolve, run_program
 
     path = file if file is not None else builtin_program_path()
     io_path = io if io is not None else (default_io_path() if file is None else None)
@@ -677,8 +679,9 @@ def tp_run(
     parse.in_range(wait_timeout, "--wait-timeout", 0.0, MAX_SIMULATED_S, "s", low_open=True)
     parse.in_range(max_time, "--max-time", 0.0, MAX_TP_RUN_S, "s", low_open=True)
     model = _robot(robot or load_cell(cell).robot, inertials) if mode == "dynamic" else None
-    run = run_program(path, cell, io_path, mode, controller, cycles, wait_timeout, tuple(breakpoint), max_time,
-                      robot, model)
+    setting = resolve(robot, cell)
+    run = run_program(path, setting if model is None else replace(setting, robot=model), io_path, mode, controller,
+                      cycles, wait_timeout, tuple(breakpoint), max_time)
     if as_json:
         print(json.dumps(run.summary))
         if run.summary["timed_out"]:
