@@ -6,7 +6,7 @@ import pytest
 
 from armtwin import load_robot
 from armtwin.cell import load_cell
-from armtwin.cell.programs import run_program
+from armtwin.cell.programs import resolve, run_program
 from armtwin.dynamics import STANDARD_GRAVITY
 from armtwin.errors import RobotFileError
 from armtwin.kinematics import jacobian
@@ -104,7 +104,7 @@ def test_pick_and_place_switches_the_dynamic_load_by_its_weight(bench):
     folder, cell = bench
     path = folder / "PICKPLACE.LS"
     path.write_text(_program("PICKPLACE", PICK_AND_PLACE))
-    run = run_program(path, str(cell), mode="dynamic", controller="computed-torque", geometry=False)
+    run = run_program(path, resolve(cell_name=str(cell)), mode="dynamic", controller="computed-torque", geometry=False)
     assert [n for _, n in run.payloads] == [1, 2, 1]
     assert [p["mass_kg"] for p in run.summary["payloads"]] == [25.0, 175.0, 25.0]
     robot, log = load_robot(), run.log
@@ -126,5 +126,5 @@ def test_an_undefined_schedule_stops_the_dynamic_run_at_its_line(bench):
     path.write_text(_program("THIRD", ["UFRAME_NUM=0", "UTOOL_NUM=1", "J P[1] 50% FINE", "PAYLOAD[3]"]))
     with pytest.raises(ProgramFault, match=r"THIRD.LS:8: line 4 'PAYLOAD\[3\]': PAYLOAD\[3\] is not defined in this "
                                            r"cell \(defined: PAYLOAD\[1\], PAYLOAD\[2\]"):
-        run_program(path, str(cell), mode="dynamic", geometry=False)
-    assert run_program(path, str(cell), geometry=False).payloads[0][1] == 3  # kinematic timing needs no load data
+        run_program(path, resolve(cell_name=str(cell)), mode="dynamic", geometry=False)
+    assert run_program(path, resolve(cell_name=str(cell)), geometry=False).payloads[0][1] == 3  # kinematic timing needs no load data
