@@ -114,3 +114,16 @@ def test_single_fk_without_a_tool_composes_the_mount(ic, rng):
         fk(ic, [0.0, np.nan, 0.0, 0.0, 0.0, 0.0])
     with pytest.raises(InputError, match=r"\(6,\) or \(N, 6\)"):
         fk(ic, np.zeros(5))
+
+
+def test_only_the_main_thread_fans_out(ic, rng):
+    """A batch called from another thread runs serially there (and gives the same result)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    n = PARALLEL_MIN_POSES
+    T = fk(ic, random_joints(ic, n, rng))
+    with ThreadPoolExecutor(2) as pool:
+        counts = list(pool.map(kernels.threads_for, [n, n]))
+        results = list(pool.map(lambda _: ik_branches(ic, T)[0], range(2)))
+    assert counts == [1, 1] and kernels.threads_for(n) == numba.get_num_threads()
+    assert all(np.array_equal(r, ik_branches(ic, T)[0]) for r in results)

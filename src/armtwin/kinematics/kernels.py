@@ -14,6 +14,7 @@ poses to the output in one pass, through a buffer and streaming stores when the 
 from __future__ import annotations
 
 import math
+import threading
 from typing import NamedTuple
 
 import numba
@@ -103,9 +104,13 @@ def _remember(entry: tuple) -> None:
 
 
 def threads_for(poses: int) -> int:
-    """How many numba threads a batch of `poses` runs on: numba.get_num_threads() for a large batch, else 1.
-    (A kernel that asks numba itself could not be cached.)"""
-    return numba.get_num_threads() if poses >= PARALLEL_MIN_POSES else 1
+    """How many numba threads a batch of `poses` runs on: numba.get_num_threads() for a large batch called from
+    the main thread, else 1. Other threads stay serial: their caller already works in parallel, and numba's
+    workqueue layer (where neither TBB nor OpenMP is installed) aborts on two parallel launches at once.
+    (A kernel that asks numba for the count itself could not be cached.)"""
+    if poses < PARALLEL_MIN_POSES or threading.current_thread() is not threading.main_thread():
+        return 1
+    return numba.get_num_threads()
 
 
 def stream_for(out: np.ndarray) -> bool:
