@@ -42,6 +42,8 @@ RAMP_S = LinearSpeed(1.0).accel_time
 REPRODUCED = 0.05
 #: The steps h of keep_limit's coordinate ascent (each move made faster by a factor 1 + h).
 ASCENT_STEPS = (0.16, 0.04, 0.01)
+#: The runs trajectory_program may spend on keeping the charge limit (one run takes 0.1-0.3 s).
+FIT_BUDGET = 150
 #: The FANUC semantics of the virtual controller that shape an exported program's run, with their source.
 SEMANTICS = (
     f"L speed ramp: every L move accelerates from and decelerates to rest in {RAMP_S:g} s, whatever its speed "
@@ -81,7 +83,7 @@ class Export:
         keeps = None if self.peak_payload_accel is None else bool(
             self.peak_payload_accel <= self.payload_accel_limit * LIMIT_TOLERANCE)
         return {"program": self.program.name, "planned_s": self.planned_s, "run_s": self.run_s,
-                "gap_percent": self.gap_percent, "within_5_percent": self.gap_percent <= 100.0 * REPRODUCED,
+                "gap_percent": self.gap_percent, "within_5_percent": abs(self.gap_percent) <= 100.0 * REPRODUCED,
                 "peak_payload_accel_m_s2": self.peak_payload_accel,
                 "payload_accel_limit_m_s2": self.payload_accel_limit, "keeps_limit": keeps,
                 "move_spacing_s": self.step_s, "cnt": self.cnt, "moves": len(self.program.positions) - 1,
@@ -235,7 +237,7 @@ def trajectory_program(name: str, robot: RobotModel, tool: Tool | None, traj: Tr
                       f"{runs.max_mm_s:g} mm/sec) give {trial.run_s:.3f} s for the planned {traj.duration:.3f} s with "
                       f"points {step:g} s apart")
     if dyn is not None and payload_accel_limit is not None and trial.peak_payload_accel > payload_accel_limit * LIMIT_TOLERANCE:
-        kept = keep_limit(runs, speeds, payload_accel_limit)
+        kept = keep_limit(runs, speeds, payload_accel_limit, budget=FIT_BUDGET)
         if kept is None:
             raise Infeasible(f"no speeds of the program with points {step:g} s apart keep the charge within "
                              f"{payload_accel_limit:g} m/s²")
@@ -281,7 +283,7 @@ def reproduce_plan(name: str, robot: RobotModel, tool: Tool | None, traj: Trajec
                          f"{max_deviation_mm:g} mm): CNT{cnt} blending cuts the corners of the moves")
     trial, runs, d, deviation = min(close, key=lambda f: f[0].run_s)
     gap = trial.run_s / traj.duration - 1.0
-    limited_by = None if gap <= REPRODUCED else (
+    limited_by = None if abs(gap) <= REPRODUCED else (
         f"FANUC L semantics: each move reaches its one speed in a {RAMP_S:g} s ramp and CNT{cnt} overlaps the ramps of "
         f"consecutive moves, so the TCP velocity is the {RAMP_S:g} s moving average of the moves' speeds and the "
         f"charge's acceleration in a ramp is the change of speed between two moves over {RAMP_S:g} s: the plan's "
