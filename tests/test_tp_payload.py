@@ -8,7 +8,7 @@ from armtwin import load_robot
 from armtwin.cell import load_cell
 from armtwin.cell.programs import run_program
 from armtwin.dynamics import STANDARD_GRAVITY
-from armtwin.errors import RobotFileError
+from armtwin.errors import InputError, RobotFileError
 from armtwin.kinematics import jacobian
 from armtwin.model.robot import Tool
 from armtwin.tp.faults import ProgramFault
@@ -128,3 +128,26 @@ def test_an_undefined_schedule_stops_the_dynamic_run_at_its_line(bench):
                                            r"cell \(defined: PAYLOAD\[1\], PAYLOAD\[2\]"):
         run_program(path, str(cell), mode="dynamic", geometry=False)
     assert run_program(path, str(cell), geometry=False).payloads[0][1] == 3  # kinematic timing needs no load data
+
+
+def test_a_run_split_at_an_unchanged_plant_is_the_run_itself():
+    """simulate_changes joins its pieces without a seam: changing to the same plant and law mid-run gives the
+    log of one simulate call, sample for sample."""
+    from armtwin.control import ComputedTorque, second_order_gains
+    from armtwin.dynamics import Payload, build_dynamics
+    from armtwin.simulation import joint_reference, simulate
+    from armtwin.simulation.schedule import PlantChange, simulate_changes
+    from armtwin.trajectory.profiles import joint_move
+
+    robot = load_robot()
+    tool = robot.tool("gripper")
+    move = joint_move(robot, np.radians(PICK), np.radians(PLACE), 40.0)
+    reference = joint_reference(robot, tool, move.t, move.J, move.J_dot, move.J_ddot)
+    plant = build_dynamics(robot, tool, Payload.at_tcp(5.0, tool))
+    law = ComputedTorque(plant, second_order_gains(12.0))
+    whole = simulate(plant, law, reference)
+    split = simulate_changes([PlantChange(0.0, plant, law), PlantChange(move.duration / 3, plant, law)], reference)
+    assert split.J.shape == whole.J.shape and split.tau.shape == whole.tau.shape
+    assert np.allclose(split.J, whole.J, atol=1e-12) and np.allclose(split.tau, whole.tau, atol=1e-9)
+    with pytest.raises(InputError, match="first plant change must be at t = 0"):
+        simulate_changes([PlantChange(0.5, plant, law)], reference)

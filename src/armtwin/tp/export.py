@@ -32,8 +32,8 @@ from armtwin.tp import instructions as ti
 from armtwin.tp.ast import Attribute, AxisValue, Instruction, PositionGroup, PositionRecord, Program
 from armtwin.tp.motion import MAX_LINEAR_MM_S
 from armtwin.trajectory.cartesian import LinearSpeed
-from armtwin.trajectory.feasibility import LIMIT_TOLERANCE
-from armtwin.trajectory.trajectory import Trajectory
+from armtwin.trajectory.feasibility import LIMIT_TOLERANCE, charge_acceleration
+from armtwin.trajectory.trajectory import Trajectory, concatenate
 
 AXES = (("X", "mm"), ("Y", "mm"), ("Z", "mm"), ("W", "deg"), ("P", "deg"), ("R", "deg"))
 #: τ, the time an L move takes to reach its speed on the virtual controller (trajectory/cartesian.py LinearSpeed).
@@ -52,7 +52,8 @@ SEMANTICS = (
     "(trajectory/program.py, superposition of the moves' joint motions)",
     "one speed per move: an L move's speed is one whole number of mm/sec from its start to its end, so the "
     "charge accelerates only in the ramps between moves, at the change of speed over the ramp time",
-    f"TCP speed limit: at most {MAX_LINEAR_MM_S:g} mm/sec (the robot file's tcp_speed_mm_s)",
+    f"TCP speed limit: at most the arm's TCP speed (the robot file's tcp_speed_mm_s; {MAX_LINEAR_MM_S:g} mm/sec "
+    "when it gives none)",
 )
 
 
@@ -80,14 +81,16 @@ class Export:
 
     def as_dict(self) -> dict:
         """The figures of the export for JSON (s, m/s², %)."""
-        keeps = None if self.peak_payload_accel is None else bool(
-            self.peak_payload_accel <= self.payload_accel_limit * LIMIT_TOLERANCE)
+        judged = self.peak_payload_accel is not None and self.payload_accel_limit is not None
         return {"program": self.program.name, "planned_s": self.planned_s, "run_s": self.run_s,
                 "gap_percent": self.gap_percent, "within_5_percent": abs(self.gap_percent) <= 100.0 * REPRODUCED,
                 "peak_payload_accel_m_s2": self.peak_payload_accel,
-                "payload_accel_limit_m_s2": self.payload_accel_limit, "keeps_limit": keeps,
+                "payload_accel_limit_m_s2": self.payload_accel_limit,
+                "keeps_limit": bool(self.peak_payload_accel <= self.payload_accel_limit * LIMIT_TOLERANCE) if judged
+                else None,
                 "move_spacing_s": self.step_s, "cnt": self.cnt, "moves": len(self.program.positions) - 1,
-                "runs_tried": self.evaluations, "path_deviation_mm": self.path_deviation_mm, "limited_by": self.limited_by, "semantics": list(SEMANTICS)}
+                "runs_tried": self.evaluations, "path_deviation_mm": self.path_deviation_mm,
+                "limited_by": self.limited_by, "semantics": list(SEMANTICS)}
 
 
 def _motion(n: int, kind: str, speed: ti.Speed, cnt: int | None) -> Instruction:
@@ -131,7 +134,7 @@ class Trial:
     motion: Trajectory
 
 
-class _Runs:
+class ProgramRuns:
     """The exported program through points of `traj` (sample indices k), run on the virtual controller at given
     per-move speeds (mm/sec); with `dyn`, the charge's acceleration of each run."""
 
@@ -154,8 +157,6 @@ class _Runs:
 
     def __call__(self, speeds_mm_s) -> Trial:
         from armtwin.tp.interpreter import VirtualController
-        from armtwin.trajectory.feasibility import charge_acceleration
-        from armtwin.trajectory.trajectory import concatenate
 
         program = _program(self.name, self.traj, self.records, speeds_mm_s, self.cnt)
         vc = VirtualController(program, self.robot, self.frames, J_start=self.traj.J[0], rate_hz=1.0 / self.traj.dt)
@@ -174,7 +175,7 @@ class _Runs:
         return float(np.sqrt(((run[:, None, :] - plan[None, :, :]) ** 2).sum(axis=-1).min(axis=1)).max() * 1000.0)
 
 
-def keep_limit(runs: _Runs, speeds_mm_s: np.ndarray, limit: float, budget: int = 150, factors=ASCENT_STEPS):
+def keep_limit(runs: ProgramRuns, speeds_mm_s: np.ndarray, limit: float, budget: int = 150, factors=ASCENT_STEPS):
     """The fastest per-move speeds near `speeds_mm_s` whose run keeps the charge's acceleration within `limit`:
     bisection on one factor common to every move (the largest that keeps the limit), then coordinate ascent:
     each move in turn is made faster by a factor (1 + h) while the run gets shorter and keeps the limit, for
@@ -221,7 +222,7 @@ def trajectory_program(name: str, robot: RobotModel, tool: Tool | None, traj: Tr
     if not (np.isfinite(step) and step > 0):
         raise InputError(f"--step must be a positive number of seconds, got {step}")
     k = np.unique(np.concatenate([np.arange(0, len(traj.t), max(1, int(round(step / traj.dt)))), [len(traj.t) - 1]]))
-    runs = _Runs(name, robot, tool, traj, k, dyn, cnt)
+    runs = ProgramRuns(name, robot, tool, traj, k, dyn, cnt)
     planned = np.diff(traj.t[k])
     speeds = runs.clip(runs.lengths_mm / planned)
     trial = runs(speeds)
@@ -270,7 +271,7 @@ def reproduce_plan(name: str, robot: RobotModel, tool: Tool | None, traj: Trajec
     first = max(1, int(np.floor((traj.duration - RAMP_S) / RAMP_S)))
     found = []
     for moves in (first, first + 1):
-        runs = _Runs(name, robot, tool, traj, shifted_points(traj, moves), dyn, cnt)
+        runs = ProgramRuns(name, robot, tool, traj, shifted_points(traj, moves), dyn, cnt)
         kept = keep_limit(runs, runs.lengths_mm / ((traj.duration - RAMP_S) / moves), payload_accel_limit, budget)
         if kept is not None:
             found.append((kept[1], runs, (traj.duration - RAMP_S) / moves, runs.deviation_mm(kept[1])))
