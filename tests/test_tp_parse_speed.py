@@ -48,9 +48,11 @@ def test_every_corpus_instruction_reads_as_the_grammar_reads_it():
     assert compared > 3000
 
 
-MOTIONS = ["J P[0] 0% FINE", "L PR[R[0:]] 0mm/sec CNT100", "L P[0:] R[0]mm/sec CNT R[0]", "J P[0] 0sec CD25"]
+MOTIONS = ["J P[0] 0% FINE", "L PR[R[0:]] 0mm/sec CNT100", "L P[0:] R[0]mm/sec CNT R[0]", "J P[0] 0sec CD25",
+           "L P[0] max_speed FINE"]
 OPTIONS = ["ACC100", "PTH", "Offset,PR[0:]", "Tool_Offset", "TB 0sec,P-SPS", "TB 0sec,DO[0]=ON", "DB 0mm,P-SPS",
-           "Skip,LBL[0]", "INC", "Wjnt", "RTCP"]
+           "Skip,LBL[0]", "INC", "Wjnt", "RTCP", "ACC R[0]", "TB 0sec,CALL FOO", "DB 0mm,CALL FOO(0)",
+           "Skip,LBL[0],PR[0]=LPOS", "VOFFSET,VR[0]", "TA R[0]sec,GO[0]=0"]
 
 
 @pytest.mark.parametrize("motion", MOTIONS)
@@ -111,3 +113,53 @@ def test_instructions_and_values_made_by_the_parser_equal_the_dataclasses():
     assert record == PositionRecord(4, "HOME", (group,), 12) and record.line == 12
     assert record != read_position_record(4, "", (group,), 12)
     assert set(vars(record)) == {f.name for f in fields(PositionRecord)}
+
+
+ATOMS = ["R[0]", "DI[0]", "PR[0,0]", "PR[R[0],0:]", "$A.$B", "$A[0]", "ON", "OFF", "LPOS", "0", "(-0)", "''",
+         "SR[R[0]]", "TIMER[0]", "VR[0]", "AR[0]", "P[0]", "ERR_NUM"]
+JOINERS = ["+", "-", "*", "/", " DIV ", " MOD ", "=", "<>", "<=", ">=", "<", ">", " AND ", " OR "]
+FRAMES = [("R[0]={}", "assignment"), ("DO[0]={}", "io_set"), ("IF {} THEN", "if_then"), ("WAIT {}", "wait_condition"),
+          ("IF {},JMP LBL[0]", "if_stmt"), ("IF {},R[0]=({})", "if_stmt"), ("FOR R[0]={} TO 0", "for_stmt"),
+          ("SKIP CONDITION {}", "condition_stmt"), ("$A={}", "assignment")]
+
+
+def _expressions():
+    from hypothesis import strategies as st
+
+    def grow(inner):
+        return st.one_of(st.builds(lambda a, j, b: a + j + b, inner, st.sampled_from(JOINERS), inner),
+                         st.builds(lambda a: f"({a})", inner), st.builds(lambda a: f"!{a}", inner))
+    return st.recursive(st.sampled_from(ATOMS), grow, max_leaves=8)
+
+
+def _tokens():
+    from hypothesis import strategies as st
+
+    return st.lists(st.sampled_from(ATOMS + JOINERS + ["(", ")", "!"]), min_size=1, max_size=7).map("".join)
+
+
+@pytest.mark.parametrize("tokens", [_expressions, _tokens], ids=["structured", "any-order"])
+def test_framed_expressions_the_fast_path_takes_are_statements_of_the_grammar(tokens):
+    """What the expression automaton accepts, in every frame, lark parses as a statement of the same kind
+    (what it refuses goes to lark: it may be valid, it is never wrongly taken)."""
+    from hypothesis import given, settings, strategies as st
+    from lark.exceptions import UnexpectedInput
+
+    taken = []
+
+    @settings(max_examples=400, deadline=None, database=None)
+    @given(tokens(), st.sampled_from(FRAMES))
+    def check(expression, frame):
+        template, kind = frame
+        shape = template.format(expression, expression)
+        if kind_of(shape) is None:
+            return
+        try:
+            tree = P.grammar().parse(shape, start="statement")
+        except UnexpectedInput:
+            raise AssertionError(f"taken but not grammatical: {shape}") from None
+        assert tree.data == kind_of(shape) == kind, shape
+        taken.append(shape)
+
+    check()
+    assert len(taken) > 20

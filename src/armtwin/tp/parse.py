@@ -40,14 +40,18 @@ from armtwin.tp.ast import (
 )
 
 SECTIONS = ("/PROG", "/ATTR", "/APPL", "/MN", "/POS", "/END")
+#: A section's line: up to three blanks, the name in any case, then the end of the line or a space (/END may
+#: run on: /END_OF_FILE). `[^\S\n]` is white space within one line.
+_SECTION = re.compile(r"^[^\S\n]{0,3}(/(?:PROG|ATTR|APPL|MN|POS)(?=[^\S\n]*$| )|/END)", re.M | re.I)
 _LINE = re.compile(r"^(\s*)(\d*)\s*:(.*)$")
 _POS_RECORD = re.compile(r"P\[[^\]]*\]\s*\{.*?\}\s*;", re.S)
 #: Words only a non-English pendant prints (German listings: tp-format.md §3).
 _FOREIGN = re.compile(r"\b(WENN|WARTE|AUFRUF|BENUTZER_NUM|WKZ_NUM|TRAGLST|ZEIT VOR|WEG VOR|KOMMENTAR|ZEILEN|"
                       r"SCHUTZ|KONFIG|SPRUNG|MARKE)\b|\[&\]|=\(?(AN|AUS)\)?\s*;")
-#: Substrings every match of _FOREIGN contains (checked first: cheaper than the expression over a whole file).
-_FOREIGN_HINTS = ("WENN", "WARTE", "AUFRUF", "BENUTZER_NUM", "WKZ_NUM", "TRAGLST", "ZEIT VOR", "WEG VOR", "KOMMENTAR",
-                  "ZEILEN", "SCHUTZ", "KONFIG", "SPRUNG", "MARKE", "[&]", "=AN", "=(AN", "=AUS", "=(AUS")
+#: Substrings one of which every match of _FOREIGN contains (checked first: cheaper than the expression over a
+#: whole file; each is one scan of the file, so the forms that share one are looked for by it).
+_FOREIGN_HINTS = ("WENN", "WARTE", "AUFRUF", "BENUTZER_NUM", "WKZ_NUM", "TRAGLST", " VOR", "KOMMENTAR", "ZEILEN",
+                  "SCHUTZ", "KONFIG", "SPRUNG", "MARKE", "[&]", "=A", "=(A")
 #: CALL/RUN with arguments the grammar does not type (vendor macros: CALL VW_USER(Basic1, ,EIN/AUS=ON)).
 _RAW_CALL = re.compile(r"^(CALL|RUN)\s+(-?[A-Za-z_][A-Za-z0-9_]*)\s*\((.*)\)$")
 #: What the pendant leaves in a line whose operands were never filled in (JMP LBL[...], UTOOL_NUM=Constant).
@@ -225,15 +229,14 @@ def parse_file(path: str | Path) -> Program:
 def parse_text(text: str, source: str = "<tp>") -> Program:
     """Parse the text of a TP program."""
     crlf = 2 * text.count("\r\n") > text.count("\n")  # the line ending most lines use
-    lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
-    starts = {}
-    for i, line in enumerate(lines):
-        if "/" not in line[:4]:
-            continue
-        head = line.strip().split(" ")[0].upper() if line.strip().startswith("/") else ""
-        head = "/END" if head.startswith("/END") else head
-        if head in SECTIONS and head not in starts:
-            starts[head] = i
+    text_lf = text.replace("\r\n", "\n").replace("\r", "\n")
+    lines = text_lf.split("\n")
+    starts, row, counted = {}, 0, 0
+    for m in _SECTION.finditer(text_lf):
+        row += text_lf.count("\n", counted, m.start())
+        counted = m.start()
+        head = m.group(1).upper()
+        starts.setdefault("/END" if head.startswith("/END") else head, row)
     if "/PROG" not in starts:
         raise ParseError(source, 1, 1, "not a TP program: no /PROG line (an .LS file can also be a listing or a log)",
                          lines[0][:80] if lines else "")
