@@ -117,13 +117,20 @@ def test_clearance_follows_the_stations_states(cycle, tmp_path):
     assert len(checked.motions) == len(cycle.run.motions)
     closed = [m for m in checked.motions if dict(m.states)["press"] == "closed"]
     assert closed and {m.program for m in closed} == {"GRIP_CHG"}  # the press forms while the gripper changes
-    # the same cycle with the buffer door shut at the start: the arm, home under the door, hits it and the
-    # virtual controller stops there
-    shut = tmp_path / "io.toml"
-    shut.write_text(default_io_path().read_text().replace('"DO[106]" = "ON"', '"DO[106]" = "OFF"')
-                    .replace('"DI[106]" = "ON"', '"DI[106]" = "OFF"'), encoding="utf-8")
-    with pytest.raises(CellCollision, match="buffer_door"):
-        run_cycle(resolve(), io_path=shut)
+    # the same motions with the press taken as closed throughout: task 1's place motions hit the closed mould
+    from dataclasses import replace
+
+    from armtwin.cell.verdicts import motion_clearances
+
+    busy = cell.station("press").signal("busy")
+    shut = replace(cycle.io, initial={**cycle.io.initial, busy: 1.0})
+    events = [e for e in cycle.events if e[1][:2] != busy]
+    robot = resolve().robot
+    place = [(start, traj) for start, traj in cycle.run.motions if cycle.charge.grip_s < start < cycle.charge.release_s]
+    hit = motion_clearances(cell, robot, robot.tool(cell.tool), cycle.run.trace, place, shut, events)
+    assert all(dict(m.states)["press"] == "closed" for m in hit)
+    closest = min(hit, key=lambda m: m.min_clearance_m)
+    assert closest.min_clearance_m <= 0.0 and "upper_mould_closed" in closest.pair
 
 
 def test_the_thesis_points_are_read_from_the_programs_pos(tmp_path):
