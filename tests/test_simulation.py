@@ -48,6 +48,9 @@ def test_compiled_dynamics_match_pinocchio(plant, ic, rng):
         acc = np.empty(6)
         compiled.solve_spd(M, tau - pin.nonLinearEffects(plant.pin, data, q, v), np.zeros((6, 6)), acc)
         assert np.allclose(acc, a, atol=1e-9)
+        compiled.aba(km, b, v, tau, acc)  # forward dynamics undoes the inverse: back to a, as pinocchio's ABA
+        assert np.allclose(acc, pin.aba(plant.pin, data, q, v, tau), rtol=1e-12, atol=1e-9)
+        assert np.allclose(acc, a, rtol=1e-9, atol=1e-9)
 
 
 def test_compiled_tcp_state_matches_pinocchio(plant, ic, rng):

@@ -16,9 +16,17 @@ from numba.core import event
 #: About how long (s, on a 2-core machine) compiling each package's kernels takes on the first run.
 COMPILE_ESTIMATE_S = {"armtwin.kinematics": 10, "armtwin.dynamics": 60, "armtwin.control": 30, "armtwin.simulation": 30}
 
-#: The decorator of every armtwin kernel: machine code cached on disk, the GIL released, and numpy's error
+#: The options of every armtwin kernel: machine code cached on disk, the GIL released, and numpy's error
 #: model (x / 0 is inf, not ZeroDivisionError: the check would keep loops from being vectorised).
-njit = numba.njit(cache=True, nogil=True, error_model="numpy")
+OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}
+#: The decorator of every armtwin kernel.
+njit = numba.njit(**OPTIONS)
+#: For thin functions that open tuples of arrays: compiled into each caller (numba inlines them before typing).
+inline = numba.njit(**OPTIONS, inline="always")
+#: For hot loops that allocate no array: compiled without numba's reference counting (NRT), so the views and
+#: tuple fields a tick takes cost nothing; with it, a count on every one was half the simulator's tick. Such a
+#: function takes every array it needs as an argument and must not create or return one.
+njit_noalloc = numba.njit(**OPTIONS, _nrt=False)
 
 
 class CompileNotice(event.Listener):

@@ -14,8 +14,9 @@ import numpy as np
 from armtwin.control.gains import Gains
 from armtwin.control.law import ControlLaw, register
 from armtwin.conventions import pendant_to_serial, serial_rate_map, serial_rate_map_inverse
-from armtwin.dynamics.compiled import friction_serial, kinematics, njit, rnea
+from armtwin.dynamics.compiled import friction_serial, kinematics, rnea
 from armtwin.dynamics.model import DynamicsModel
+from armtwin.jit import njit
 
 D = serial_rate_map()
 D_INV = serial_rate_map_inverse()
@@ -36,10 +37,11 @@ class ComputedTorqueLaw(NamedTuple):
 @njit
 def tick(law, arm, b, k, x, integral, dt, tau):
     """τ = RNEA(q, q̇, ff_k − K·x − K_i·∫e) (+ F(q̇)), e = q − q_d."""
-    K, Ki, a = law.K, law.Ki, b.a
+    K, Ki, a, v = law.K, law.Ki, b.a, b.v
     kinematics(arm, x, b)
     for i in range(6):
         integral[i] += dt * (x[i] - law.q_d[k, i])
+        v[i] = x[6 + i]
     for i in range(6):
         acc = law.feedforward[k, i]
         for j in range(12):
@@ -47,7 +49,6 @@ def tick(law, arm, b, k, x, integral, dt, tau):
         for j in range(6):
             acc -= Ki[i, j] * integral[j]
         a[i] = acc
-    v = x[6:]
     rnea(arm, b, v, a, 1.0, tau)
     if law.compensate:
         friction_serial(arm, v, tau)

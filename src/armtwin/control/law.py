@@ -18,8 +18,9 @@ import numpy as np
 from numba.extending import overload
 
 from armtwin.conventions import serial_rate_map
-from armtwin.dynamics.compiled import Buffers, CompiledModel, njit
+from armtwin.dynamics.compiled import Buffers, CompiledModel
 from armtwin.dynamics.model import DynamicsModel
+from armtwin.jit import OPTIONS, njit
 
 D = serial_rate_map()
 
@@ -33,7 +34,7 @@ def register(law_type):
     """Decorator: the compiled function it wraps becomes `tick` for parameters of `law_type`."""
 
     def decorate(fn):
-        @overload(tick, jit_options={"cache": True, "nogil": True}, inline="always")
+        @overload(tick, jit_options=OPTIONS, inline="always")
         def _tick(law, arm, b, k, x, integral, dt, tau):
             if getattr(law, "instance_class", None) is law_type:
                 return fn.py_func

@@ -15,8 +15,9 @@ from armtwin.control.gains import Gains
 from armtwin.control.law import ControlLaw, register
 from armtwin.conventions import serial_rate_map_inverse, torque_to_serial
 from armtwin.dynamics.algorithms import crba
-from armtwin.dynamics.compiled import kinematics, njit, rnea
+from armtwin.dynamics.compiled import kinematics, rnea
 from armtwin.dynamics.model import DynamicsModel
+from armtwin.jit import njit
 
 D_INV = serial_rate_map_inverse()
 

@@ -15,8 +15,9 @@ import numpy as np
 
 from armtwin.control.gains import Gains
 from armtwin.control.law import ControlLaw, register
-from armtwin.dynamics.compiled import friction_serial, kinematics, log3, njit, rnea, solve_lu, tcp_state
+from armtwin.dynamics.compiled import friction_serial, kinematics, log3, rnea, solve_lu, tcp_state
 from armtwin.dynamics.model import DynamicsModel
+from armtwin.jit import njit
 
 
 class WorkspaceLaw(NamedTuple):
@@ -36,7 +37,9 @@ class WorkspaceLaw(NamedTuple):
 @njit
 def tick(law, arm, b, k, x, integral, dt, tau):
     """τ = RNEA(q, q̇, J⁻¹·(ff_k − K_v·J·q̇ − K_p·e − K_i·∫e − J̇·q̇)) (+ F(q̇)), e = (p − p_d, log(R·R_dᵀ))."""
-    v, jac, dJv, e, a, R_err, R_d, Ki = x[6:], b.jac, b.dJv, b.e, b.a, b.R_err, law.R_d, law.Ki
+    v, jac, dJv, e, a, R_err, R_d, Ki = b.v, b.jac, b.dJv, b.e, b.a, b.R_err, law.R_d, law.Ki
+    for i in range(6):
+        v[i] = x[6 + i]
     kinematics(arm, x, b)
     tcp_state(arm, b, v, jac, dJv)
     for r in range(3):

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from armtwin.control.law import ControlLaw, register
-from armtwin.dynamics.compiled import njit
+from armtwin.jit import njit
 
 
 class ZeroTorqueLaw(NamedTuple):

@@ -3,9 +3,10 @@
 From Python, a pinocchio call costs 1–3 µs, nearly all of it call overhead, and a 1 kHz loop makes several per
 tick; the plant (simulation/plant.py) and the control laws' ticks (armtwin.control) call these instead. They are
 the textbook algorithms written out for a chain of revolute joints about a frame axis, in WORLD axes: the
-recursive Newton–Euler algorithm (Luh, Walker & Paul 1980; Featherstone 2008 §5.3), the joint-space inertia
-M = Σ Jᵢᵀ·Mᵢ·Jᵢ (thesis eq. 4.46) and a Cholesky solve, the TCP Jacobian and J̇·q̇, the SO(3) logarithm.
-Nothing allocates more than a few small vectors. tests/test_simulation.py checks every piece against pinocchio.
+recursive Newton–Euler algorithm (Luh, Walker & Paul 1980; Featherstone 2008 §5.3), the articulated-body
+algorithm (Featherstone 2008 §7.3), the joint-space inertia M = Σ Jᵢᵀ·Mᵢ·Jᵢ (thesis eq. 4.46) and a Cholesky
+solve, the TCP Jacobian and J̇·q̇, the SO(3) logarithm. Nothing allocates: the scratch is in `Buffers`.
+tests/test_simulation.py checks every piece against pinocchio.
 
 All quantities here are serial-joint (q) quantities; the pendant joints enter only through the matrix
 D = ∂q/∂J of `conventions.serial_rate_map` (motor rates D⁻¹·q̇, motor torques Dᵀ·τ), as in `friction_serial`.
@@ -18,15 +19,16 @@ import math
 from pathlib import Path
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
 from armtwin.conventions import serial_rate_map, serial_rate_map_inverse
 from armtwin.dynamics.model import DynamicsModel
+from armtwin.jit import inline, njit
+from armtwin.kinematics.elementary import sin_cos
 
 _PACKAGE = Path(__file__).resolve().parents[1]
 #: The modules whose compiled functions call into one another (this one, the plant and loop, the control laws).
-_COMPILED_SOURCES = ("dynamics/compiled.py", "simulation/*.py", "control/*.py")
+_COMPILED_SOURCES = ("dynamics/compiled.py", "simulation/*.py", "control/*.py", "kinematics/elementary.py", "jit.py")
 
 
 def forget_stale_cache(package: Path = _PACKAGE) -> bool:
@@ -50,10 +52,9 @@ def forget_stale_cache(package: Path = _PACKAGE) -> bool:
 
 
 forget_stale_cache()
-njit = numba.njit(cache=True, fastmath=False, nogil=True)
-#: For the thin functions that open the tuples: numba passes every array of a tuple argument as 7–11 scalars,
-#: so the heavy functions below take only the arrays they use, and these are inlined into their callers.
-inline = numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
+# numba passes every array of a tuple argument as 7–11 scalars, so the heavy functions below (armtwin.jit.njit)
+# take only the arrays they use, and the thin ones that open the tuples (armtwin.jit.inline) are compiled
+# into their callers.
 
 
 class CompiledModel(NamedTuple):
@@ -129,6 +130,9 @@ class Buffers(NamedTuple):
     acc: np.ndarray  # (6,) q̈ of the plant
     k: np.ndarray  # (4, 12) RK4 slopes
     stage: np.ndarray  # (12,) RK4 stage state
+    v: np.ndarray  # (6,) joint rates of the state at hand (a copy: a view costs reference counts every tick)
+    IA: np.ndarray  # (6, 6, 6) articulated-body inertias, spatial, at the WORLD origin
+    link: np.ndarray  # (6, 26) per body: bias force p^A, U = I^A·S, c = v×S·q̇, S, and D, u (ABA)
 
     @classmethod
     def new(cls) -> "Buffers":
@@ -136,7 +140,8 @@ class Buffers(NamedTuple):
         six = [np.zeros(6) for _ in range(6)]
         return cls(np.zeros((7, 3, 3)), np.zeros((7, 3)), np.zeros((6, 3)), np.zeros((6, 3)), np.zeros((6, 3, 3)),
                    *three, np.zeros((6, 6)), np.zeros((6, 6)), *six, np.zeros((3, 3)), np.zeros(3),
-                   np.zeros((6, 6)), np.zeros(6), np.zeros(6), np.zeros((4, 12)), np.zeros(12))
+                   np.zeros((6, 6)), np.zeros(6), np.zeros(6), np.zeros((4, 12)), np.zeros(12), np.zeros(6),
+                   np.zeros((6, 6, 6)), np.zeros((6, 26)))
 
 
 @inline
@@ -166,7 +171,7 @@ def _kinematics(P, T, axis, com, inertia, q, Rw, o, z, c, Iw):
         a20 = p20 * P[i, 0, 0] + p21 * P[i, 1, 0] + p22 * P[i, 2, 0]
         a21 = p20 * P[i, 0, 1] + p21 * P[i, 1, 1] + p22 * P[i, 2, 1]
         a22 = p20 * P[i, 0, 2] + p21 * P[i, 1, 2] + p22 * P[i, 2, 2]
-        cq, sq = math.cos(q[i]), math.sin(q[i])
+        sq, cq = sin_cos(q[i])
         k = axis[i]
         if k == 0:
             p00, p10, p20 = a00, a10, a20
@@ -305,6 +310,98 @@ def _mass_matrix(mass, armature, z, o, cm, Iw, Jv, M):
         M[j, j] += armature[j]
         for k in range(j):
             M[k, j] = M[j, k]
+
+
+@inline
+def aba(km, b, v, tau, out):
+    """Forward dynamics q̈ = M⁻¹·(τ − C·q̇ − G), armature included, by the articulated-body algorithm
+    (Featherstone 2008, Table 7.1) on the kinematics in b, into out."""
+    _aba(km.gravity, km.mass, km.armature, b.o, b.z, b.c, b.Iw, b.IA, b.link, v, tau, out)
+
+
+@njit
+def _aba(gravity, mass, armature, o, z, cm, Iw, IA, link, v, tau, out):
+    """`aba` on the arrays it uses. Every spatial quantity is in WORLD axes at the WORLD origin, so no
+    transforms pass between the bodies: motion (ω; v_O), force (n_O; f), joint i's motion subspace
+    S = (z; o × z), and body i's spatial inertia [[I_c + m(|c|²·1 − c·cᵀ), m[c]×], [−m[c]×, m·1]]."""
+    Vw0, Vw1, Vw2, Vv0, Vv1, Vv2 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    for i in range(6):  # velocities, c = V × S·q̇, body inertias and bias forces p^A = V ×* I·V
+        zx, zy, zz = z[i, 0], z[i, 1], z[i, 2]
+        ox, oy, oz = o[i, 0], o[i, 1], o[i, 2]
+        S0, S1, S2, S3, S4, S5 = zx, zy, zz, oy * zz - oz * zy, oz * zx - ox * zz, ox * zy - oy * zx
+        qd = v[i]
+        s0, s1, s2, s3, s4, s5 = S0 * qd, S1 * qd, S2 * qd, S3 * qd, S4 * qd, S5 * qd
+        Vw0, Vw1, Vw2, Vv0, Vv1, Vv2 = Vw0 + s0, Vw1 + s1, Vw2 + s2, Vv0 + s3, Vv1 + s4, Vv2 + s5
+        link[i, 18], link[i, 19], link[i, 20] = S0, S1, S2
+        link[i, 21], link[i, 22], link[i, 23] = S3, S4, S5
+        link[i, 12] = Vw1 * s2 - Vw2 * s1
+        link[i, 13] = Vw2 * s0 - Vw0 * s2
+        link[i, 14] = Vw0 * s1 - Vw1 * s0
+        link[i, 15] = Vw1 * s5 - Vw2 * s4 + Vv1 * s2 - Vv2 * s1
+        link[i, 16] = Vw2 * s3 - Vw0 * s5 + Vv2 * s0 - Vv0 * s2
+        link[i, 17] = Vw0 * s4 - Vw1 * s3 + Vv0 * s1 - Vv1 * s0
+        m = mass[i]
+        cx, cy, cz = cm[i, 0], cm[i, 1], cm[i, 2]
+        mcx, mcy, mcz = m * cx, m * cy, m * cz
+        IA[i, 0, 0] = Iw[i, 0, 0] + mcy * cy + mcz * cz
+        IA[i, 1, 1] = Iw[i, 1, 1] + mcx * cx + mcz * cz
+        IA[i, 2, 2] = Iw[i, 2, 2] + mcx * cx + mcy * cy
+        IA[i, 0, 1] = IA[i, 1, 0] = Iw[i, 0, 1] - mcx * cy
+        IA[i, 0, 2] = IA[i, 2, 0] = Iw[i, 0, 2] - mcx * cz
+        IA[i, 1, 2] = IA[i, 2, 1] = Iw[i, 1, 2] - mcy * cz
+        for r in range(3):
+            for col in range(3):
+                IA[i, 3 + r, 3 + col] = m if r == col else 0.0
+        IA[i, 0, 3] = IA[i, 3, 0] = 0.0
+        IA[i, 1, 4] = IA[i, 4, 1] = 0.0
+        IA[i, 2, 5] = IA[i, 5, 2] = 0.0
+        IA[i, 0, 4] = IA[i, 4, 0] = -mcz
+        IA[i, 0, 5] = IA[i, 5, 0] = mcy
+        IA[i, 1, 3] = IA[i, 3, 1] = mcz
+        IA[i, 1, 5] = IA[i, 5, 1] = -mcx
+        IA[i, 2, 3] = IA[i, 3, 2] = -mcy
+        IA[i, 2, 4] = IA[i, 4, 2] = mcx
+        h0 = IA[i, 0, 0] * Vw0 + IA[i, 0, 1] * Vw1 + IA[i, 0, 2] * Vw2 + IA[i, 0, 4] * Vv1 + IA[i, 0, 5] * Vv2
+        h1 = IA[i, 1, 0] * Vw0 + IA[i, 1, 1] * Vw1 + IA[i, 1, 2] * Vw2 + IA[i, 1, 3] * Vv0 + IA[i, 1, 5] * Vv2
+        h2 = IA[i, 2, 0] * Vw0 + IA[i, 2, 1] * Vw1 + IA[i, 2, 2] * Vw2 + IA[i, 2, 3] * Vv0 + IA[i, 2, 4] * Vv1
+        h3 = mcz * Vw1 - mcy * Vw2 + m * Vv0
+        h4 = mcx * Vw2 - mcz * Vw0 + m * Vv1
+        h5 = mcy * Vw0 - mcx * Vw1 + m * Vv2
+        link[i, 0] = Vw1 * h2 - Vw2 * h1 + Vv1 * h5 - Vv2 * h4
+        link[i, 1] = Vw2 * h0 - Vw0 * h2 + Vv2 * h3 - Vv0 * h5
+        link[i, 2] = Vw0 * h1 - Vw1 * h0 + Vv0 * h4 - Vv1 * h3
+        link[i, 3] = Vw1 * h5 - Vw2 * h4
+        link[i, 4] = Vw2 * h3 - Vw0 * h5
+        link[i, 5] = Vw0 * h4 - Vw1 * h3
+    for i in range(5, -1, -1):  # U = I^A·S, D = Sᵀ·U + armature, u = τ − Sᵀ·p^A; the parent takes I^a, p^a
+        Dd, u = armature[i], tau[i]
+        for r in range(6):
+            acc = 0.0
+            for col in range(6):
+                acc += IA[i, r, col] * link[i, 18 + col]
+            link[i, 6 + r] = acc
+            Dd += link[i, 18 + r] * acc
+            u -= link[i, 18 + r] * link[i, r]
+        link[i, 24], link[i, 25] = Dd, u
+        if i > 0:
+            inv = 1.0 / Dd
+            for r in range(6):
+                Ur = link[i, 6 + r] * inv
+                acc = link[i, r] + Ur * u
+                for col in range(6):
+                    Ia = IA[i, r, col] - Ur * link[i, 6 + col]
+                    IA[i - 1, r, col] += Ia
+                    acc += Ia * link[i, 12 + col]
+                link[i - 1, r] += acc
+    a0, a1, a2, a3, a4, a5 = 0.0, 0.0, 0.0, -gravity[0], -gravity[1], -gravity[2]
+    for i in range(6):  # a' = a_parent + c, q̈ = (u − Uᵀ·a') / D, a = a' + S·q̈
+        a0, a1, a2 = a0 + link[i, 12], a1 + link[i, 13], a2 + link[i, 14]
+        a3, a4, a5 = a3 + link[i, 15], a4 + link[i, 16], a5 + link[i, 17]
+        qdd = (link[i, 25] - link[i, 6] * a0 - link[i, 7] * a1 - link[i, 8] * a2 - link[i, 9] * a3
+               - link[i, 10] * a4 - link[i, 11] * a5) / link[i, 24]
+        out[i] = qdd
+        a0, a1, a2 = a0 + link[i, 18] * qdd, a1 + link[i, 19] * qdd, a2 + link[i, 20] * qdd
+        a3, a4, a5 = a3 + link[i, 21] * qdd, a4 + link[i, 22] * qdd, a5 + link[i, 23] * qdd
 
 
 @njit

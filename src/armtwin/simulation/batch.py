@@ -13,7 +13,6 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from typing import Sequence
 
-import numba
 import numpy as np
 from numba.typed import List
 
@@ -21,6 +20,7 @@ from armtwin.conventions import serial_rate_map, serial_to_pendant
 from armtwin.dynamics.compiled import Buffers
 from armtwin.dynamics.model import DynamicsModel
 from armtwin.errors import InputError
+from armtwin.jit import njit
 from armtwin.kinematics import fk
 from armtwin.simulation import loop
 from armtwin.simulation.plant import PlantModel
@@ -30,24 +30,24 @@ from armtwin.simulation.simulator import Log, Settings, _noise
 D = serial_rate_map()
 
 
-@numba.njit(cache=True)
+@njit
 def _new_buffers():
     """Buffers.new in compiled code (one set per thread)."""
     return Buffers(np.zeros((7, 3, 3)), np.zeros((7, 3)), np.zeros((6, 3)), np.zeros((6, 3)), np.zeros((6, 3, 3)),
                    np.zeros((6, 3)), np.zeros((6, 3)), np.zeros((6, 3)), np.zeros((6, 3)), np.zeros((6, 6)),
                    np.zeros((6, 6)), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6),
                    np.zeros((3, 3)), np.zeros(3), np.zeros((6, 6)), np.zeros(6), np.zeros(6), np.zeros((4, 12)),
-                   np.zeros(12))
+                   np.zeros(12), np.zeros(6), np.zeros((6, 6, 6)), np.zeros((6, 26)))
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def run_batch(laws, arms, plant, noise, resolution, h, X, tau_log, failed):
     """loop.run for every run r (laws[r] on arms[r], noise[r]) into X[r], tau_log[r], failed[r]; releases the
     GIL, so threads can share a batch out."""
-    b, plant_b = _new_buffers(), _new_buffers()
+    b, plant_b, work = _new_buffers(), _new_buffers(), np.zeros((4, 12))
     for r in range(len(laws)):
         failed[r] = loop.run(laws[r], arms[r], b, plant, plant_b, loop.SensorModel(noise[r], resolution), h, X[r],
-                             tau_log[r])
+                             tau_log[r], work)
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,8 @@ one call.
 `run` is compiled once per control-law parameter type (control/law.py): the law's tick is chosen by type at
 compile time, so the loop holds no switch over laws. Each tick reads the state with the sensor model (additive
 noise, then position quantisation), asks the law for serial torques τ_q, turns them into pendant motor torques
-Dᵀ·τ_q and steps the plant (simulation/plant.py: saturation, zero-order hold, integration).
+Dᵀ·τ_q and steps the plant (simulation/plant.py: saturation, zero-order hold, integration). The loop allocates
+nothing and runs without numba's reference counting (armtwin.jit.njit_noalloc).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from armtwin.control.law import tick
-from armtwin.dynamics.compiled import njit
+from armtwin.jit import njit_noalloc
 from armtwin.simulation.plant import saturate_and_advance
 
 
@@ -25,15 +26,14 @@ class SensorModel(NamedTuple):
     resolution: float
 
 
-@njit
-def run(law, arm, b, plant, plant_b, sensors, h, X, tau_log):
+@njit_noalloc
+def run(law, arm, b, plant, plant_b, sensors, h, X, tau_log, work):
     """Fill X (N+1, 12; X[0] is the start) and tau_log (N, 6, pendant torques after saturation) with the law
-    (its tick on the model `arm`, scratch b) closing the loop around the plant (scratch plant_b); returns the
-    first tick whose state is not finite, or −1. Tuples are opened once, outside the ticks."""
-    measured = np.empty(12)
-    tau_q = np.empty(6)
-    tau_J = np.empty(6)
-    integral = np.zeros(6)
+    (its tick on the model `arm`, scratch b) closing the loop around the plant (scratch plant_b); work (4, 12)
+    holds the measured state, the law's torques and the error integral. Returns the first tick whose state is
+    not finite, or −1. Tuples are opened once, outside the ticks."""
+    measured, tau_q, tau_J, integral = work[0], work[1, :6], work[2, :6], work[3, :6]
+    integral[:] = 0.0
     plant_arm, lower, upper, substeps, rk4 = plant.arm, plant.lower, plant.upper, plant.substeps, plant.rk4
     noise, resolution = sensors.noise, sensors.resolution
     D = plant_arm.D

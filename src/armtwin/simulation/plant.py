@@ -17,10 +17,10 @@ from typing import NamedTuple
 import numpy as np
 
 from armtwin.conventions import serial_rate_map, serial_rate_map_inverse
-from armtwin.dynamics.compiled import Buffers, CompiledModel, friction_serial, inline, kinematics, mass_matrix, njit, \
-    rnea, solve_spd
+from armtwin.dynamics.compiled import Buffers, CompiledModel, aba, friction_serial, kinematics
 from armtwin.dynamics.model import DynamicsModel
 from armtwin.errors import InputError, SimulationDiverged
+from armtwin.jit import inline, njit
 
 D = serial_rate_map()
 D_INV = serial_rate_map_inverse()
@@ -63,15 +63,17 @@ class PlantModel(NamedTuple):
 
 @inline
 def plant_acceleration(arm, b, x, tau_q, out):
-    """q̈ = M⁻¹·(τ − C·q̇ − G − F(q̇)) of the plant at x = (q, q̇), into out."""
-    v, bias, net, M = x[6:], b.bias, b.net, b.M
-    kinematics(arm, x, b)
-    rnea(arm, b, v, b.zero, 1.0, bias)
-    friction_serial(arm, v, bias)
-    mass_matrix(arm, b, M)
+    """q̈ = M⁻¹·(τ − C·q̇ − G − F(q̇)) of the plant at x = (q, q̇), into out: the friction torques, then the
+    articulated-body algorithm (O(n), no mass matrix and no solve)."""
+    v, friction, net = b.v, b.bias, b.net
     for i in range(6):
-        net[i] = tau_q[i] - bias[i]
-    solve_spd(M, net, b.L, out)
+        v[i] = x[6 + i]
+        friction[i] = 0.0
+    kinematics(arm, x, b)
+    friction_serial(arm, v, friction)
+    for i in range(6):
+        net[i] = tau_q[i] - friction[i]
+    aba(arm, b, v, net, out)
 
 
 @inline

@@ -95,7 +95,7 @@ def simulate(plant: DynamicsModel, controller: ControlLaw, reference: Reference,
     plant_model = PlantModel.of(plant, settings.integration)
     sensors = loop.SensorModel(_noise(settings.sensors, n + 1), float(settings.sensors.resolution))
     failed = loop.run(controller.law(reference), controller.arm, Buffers.new(), plant_model, Buffers.new(), sensors,
-                      reference.dt / settings.substeps, X, tau_log)
+                      reference.dt / settings.substeps, X, tau_log, np.zeros((4, 12)))
     if failed >= 0:
         raise SimulationDiverged(reference.t[failed], "lower the gains or add plant substeps")
     J, J_dot = serial_to_pendant(X[:, :6]), serial_to_pendant(X[:, 6:])
