@@ -3,6 +3,9 @@
 Every function takes pendant joints J, J̇, J̈ (rad, rad/s, rad/s²) shaped (6,) or (N, 6) and returns torques
 about the pendant joints (N·m). pinocchio works on the serial joints q = D·J (conventions.serial_rate_map);
 since D is constant, q̇ = D·J̇, q̈ = D·J̈, and by virtual work τ_J = Dᵀ·τ_q, M_J = Dᵀ·M_q·D, C_J = Dᵀ·C_q·D.
+`rnea`, `crba`, `gravity` and `aba` run as one compiled call each (dynamics/calls.py: the conversions, the
+algorithm and the check of the result), single vectors and batches alike; they read the model's constants
+from DynamicsModel.flat, so `data` is not used by them (it stays in the signature, as pinocchio's).
 
 Thesis eq. 4.40:  Q = M(J)·J̈ + C(J, J̇)·J̇ + F(J̇) + G(J) + Jᵀ·W   (`inverse_dynamics`)
 Thesis eq. 4.50:  J̈ = M⁻¹·(Q − C·J̇ − F − G − Jᵀ·W)              (`forward_dynamics`)
@@ -15,23 +18,27 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from armtwin.conventions import matrix_to_pendant, serial_rate_map, serial_rate_map_inverse
+from armtwin.conventions import matrix_to_pendant, serial_rate_map
+from armtwin.dynamics import calls
 from armtwin.dynamics.model import DynamicsModel
 from armtwin.errors import InputError
 from armtwin.model.robot import Drives
 
 D = serial_rate_map()
-D_INV = serial_rate_map_inverse()
 #: The coupling as two indices, read off D (conventions holds it): q[COUPLED] = J[COUPLED] + J[DRIVER].
 (_COUPLED, _DRIVER), = np.argwhere(D != np.eye(6))
 _F64 = np.dtype(np.float64)
+_ND = np.ndarray
+_SIX = (6,)
+_ZERO = np.zeros(6)
+_ZERO.flags.writeable = False
 
 
 def _checked(*arrays):
-    """The arguments as (N, 6) float arrays of one N, and whether the call was for single vectors."""
+    """The arguments as C-contiguous (N, 6) float arrays of one N, and whether the call was for single vectors."""
     out = [np.asarray(a, dtype=float) for a in arrays]
     single = all(a.shape == (6,) for a in out)
-    out = [np.atleast_2d(a) for a in out]
+    out = [np.ascontiguousarray(np.atleast_2d(a)) for a in out]
     for a in out:
         if a.ndim != 2 or a.shape[1] != 6 or a.shape[0] != out[0].shape[0]:
             raise InputError(f"joint arrays must be shaped (6,) or (N, 6) with one N, got {[b.shape for b in out]}")
@@ -41,19 +48,28 @@ def _checked(*arrays):
 
 
 def _single(*arrays) -> bool:
-    """True for float64 vectors of shape (6,): they take the single-call path, whose finiteness is checked on
-    the result where that is one vector instead of several (NaN and inf propagate through every algorithm)."""
+    """True for float64 vectors of shape (6,): the single-call path, whose finiteness is checked on the
+    result (NaN and inf propagate through every algorithm). rnea, crba, gravity and aba write the test out:
+    a call of this costs a sixth of their algorithm."""
     for a in arrays:
-        if type(a) is not np.ndarray or a.shape != (6,) or a.dtype != _F64:
+        if type(a) is not _ND or a.shape != _SIX or a.dtype is not _F64:
             return False
     return True
 
 
-def _finite(out: np.ndarray) -> np.ndarray:
-    """out, if its values are finite (the single-call check: one vector instead of every input)."""
-    if not math.isfinite(sum(out.tolist())):
-        raise InputError("joint values must be finite (got NaN or inf, or a result out of range)")
-    return out
+def _not_finite(**arguments) -> InputError:
+    """The error of a single call whose result was not finite: the first argument that is not, or the result."""
+    for name, value in arguments.items():
+        if not np.all(np.isfinite(value)):
+            return InputError(f"{name} must be finite (got NaN or inf)")
+    return InputError("the result is not finite (the joint values are out of range)")
+
+
+def _finite(J: np.ndarray) -> np.ndarray:
+    """J, if its values are finite."""
+    if not math.isfinite(sum(J.tolist())):
+        raise InputError("joint values must be finite (got NaN or inf)")
+    return J
 
 
 def _serial(J: np.ndarray) -> np.ndarray:
@@ -63,28 +79,32 @@ def _serial(J: np.ndarray) -> np.ndarray:
     return q
 
 
-def _pendant_torque(tau_q: np.ndarray) -> np.ndarray:
-    """τ_J = Dᵀ·τ_q for one vector, into a new array."""
-    tau = tau_q.copy()
-    tau[_DRIVER] = tau_q.item(_DRIVER) + tau_q.item(_COUPLED)
-    return tau
-
-
 def rnea(dyn: DynamicsModel, data: pin.Data, J, J_dot, J_ddot) -> np.ndarray:
     """Rigid-body inverse dynamics M·J̈ + C·J̇ + G, armature included (recursive Newton–Euler)."""
-    if _single(J, J_dot, J_ddot):
-        return _finite(_pendant_torque(pin.rnea(dyn.pin, data, _serial(J), _serial(J_dot), _serial(J_ddot))))
+    if type(J) is type(J_dot) is type(J_ddot) is _ND and J.shape == J_dot.shape == J_ddot.shape == _SIX \
+            and J.dtype is J_dot.dtype is J_ddot.dtype is _F64:  # _single
+        tau = np.empty(6)
+        if calls.rnea_one(dyn.flat, calls.SCRATCH, J, J_dot, J_ddot, 1.0, tau):
+            return tau
+        raise _not_finite(J=J, J_dot=J_dot, J_ddot=J_ddot)
     (Jb, Vb, Ab), single = _checked(J, J_dot, J_ddot)
-    out = np.array([pin.rnea(dyn.pin, data, *row) for row in zip(Jb @ D.T, Vb @ D.T, Ab @ D.T)]) @ D
+    out = np.empty_like(Jb)
+    if not calls.rnea_rows(dyn.flat, calls.SCRATCH, Jb, Vb, Ab, 1.0, out):
+        raise _not_finite()
     return out[0] if single else out
 
 
 def crba(dyn: DynamicsModel, data: pin.Data, J) -> np.ndarray:
     """Joint-space inertia matrix M(J), symmetric positive definite (composite rigid body algorithm)."""
-    if _single(J):
-        return matrix_to_pendant(pin.crba(dyn.pin, data, _serial(_finite(J))))
+    if type(J) is _ND and J.shape == _SIX and J.dtype is _F64:  # _single(J)
+        M = np.empty((6, 6))
+        if calls.crba_one(dyn.flat, calls.SCRATCH, J, M):
+            return M
+        raise _not_finite(J=J)
     (Jb,), single = _checked(J)
-    out = matrix_to_pendant(np.array([pin.crba(dyn.pin, data, q) for q in Jb @ D.T]))
+    out = np.empty((len(Jb), 6, 6))
+    if not calls.crba_rows(dyn.flat, calls.SCRATCH, Jb, out):
+        raise _not_finite()
     return out[0] if single else out
 
 
@@ -100,10 +120,15 @@ def coriolis_matrix(dyn: DynamicsModel, data: pin.Data, J, J_dot) -> np.ndarray:
 
 def gravity(dyn: DynamicsModel, data: pin.Data, J) -> np.ndarray:
     """Gravity torques G(J) = ∂V/∂J: the torques that hold the arm still."""
-    if _single(J):
-        return _finite(_pendant_torque(pin.computeGeneralizedGravity(dyn.pin, data, _serial(J))))
+    if type(J) is _ND and J.shape == _SIX and J.dtype is _F64:  # _single(J)
+        tau = np.empty(6)
+        if calls.rnea_one(dyn.flat, calls.SCRATCH, J, _ZERO, _ZERO, 1.0, tau):
+            return tau
+        raise _not_finite(J=J)
     (Jb,), single = _checked(J)
-    out = np.array([pin.computeGeneralizedGravity(dyn.pin, data, q) for q in Jb @ D.T]) @ D
+    out, zero = np.empty_like(Jb), np.zeros_like(Jb)
+    if not calls.rnea_rows(dyn.flat, calls.SCRATCH, Jb, zero, zero, 1.0, out):
+        raise _not_finite()
     return out[0] if single else out
 
 
@@ -150,14 +175,16 @@ def inverse_dynamics(dyn: DynamicsModel, data: pin.Data, J, J_dot, J_ddot, wrenc
 
 def aba(dyn: DynamicsModel, data: pin.Data, J, J_dot, tau) -> np.ndarray:
     """Rigid-body forward dynamics J̈ = M⁻¹·(τ − C·J̇ − G) (articulated body algorithm); τ_q = D⁻ᵀ·τ_J."""
-    if _single(J, J_dot, tau):
-        tau_q = tau.copy()
-        tau_q[_DRIVER] = tau.item(_DRIVER) - tau.item(_COUPLED)  # D⁻ᵀ·τ_J
-        acc = pin.aba(dyn.pin, data, _serial(J), _serial(J_dot), tau_q).copy()
-        acc[_COUPLED] -= acc.item(_DRIVER)  # J̈ = D⁻¹·q̈
-        return _finite(acc)
+    if type(J) is type(J_dot) is type(tau) is _ND and J.shape == J_dot.shape == tau.shape == _SIX \
+            and J.dtype is J_dot.dtype is tau.dtype is _F64:  # _single
+        acc = np.empty(6)
+        if calls.aba_one(dyn.flat, calls.SCRATCH, J, J_dot, tau, acc):
+            return acc
+        raise _not_finite(J=J, J_dot=J_dot, tau=tau)
     (Jb, Vb, Tb), single = _checked(J, J_dot, tau)
-    out = np.array([pin.aba(dyn.pin, data, q, v, t) for q, v, t in zip(Jb @ D.T, Vb @ D.T, Tb @ D_INV)]) @ D_INV.T
+    out = np.empty_like(Jb)
+    if not calls.aba_rows(dyn.flat, calls.SCRATCH, Jb, Vb, Tb, out):
+        raise _not_finite()
     return out[0] if single else out
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pinocchio as pin
 
+from armtwin.conventions import serial_rate_map, serial_rate_map_inverse
 from armtwin.errors import InputError
 from armtwin.model.chain import R_FLANGE_FACEPLATE, flange_offset, serial_chain
 from armtwin.model.robot import JOINT_NAMES, Drives, LinkInertial, RobotModel, Tool, frozen_array
@@ -76,10 +77,35 @@ class DynamicsModel:
     faceplate_frame: int
     tcp_frame: int
     wrist_body: pin.Inertia  # the J6 link alone, in the J6 frame; tool and payload are added to it
+    #: The constants of `pin` as one read-only float array (`flat_constants`), for the compiled single calls.
+    flat: np.ndarray = field(init=False, repr=False, compare=False)
 
     def create_data(self) -> pin.Data:
         """Working memory for the algorithms (pinocchio Data)."""
         return self.pin.createData()
+
+
+#: Where each constant sits in DynamicsModel.flat: joint placements (rotation, translation), joint axis index
+#: (0 x, 1 y, 2 z), body mass, centre and inertia about it (joint frames), armature, gravity, D = ∂q/∂J, D⁻¹.
+FLAT_LAYOUT = {"R_parent": (6, 3, 3), "p_parent": (6, 3), "axis": (6,), "mass": (6,), "com": (6, 3),
+               "inertia": (6, 3, 3), "armature": (6,), "gravity": (3,), "D": (6, 6), "D_inv": (6, 6)}
+FLAT_OFFSET = dict(zip(FLAT_LAYOUT, np.cumsum([0] + [int(np.prod(shape)) for shape in FLAT_LAYOUT.values()])))
+_AXIS_INDEX = {"JointModelRX": 0.0, "JointModelRY": 1.0, "JointModelRZ": 2.0}
+
+
+def flat_constants(model: pin.Model) -> np.ndarray:
+    """The constants the compiled rnea, crba, gravity and aba read, in the order of FLAT_LAYOUT (read-only)."""
+    parts = {"R_parent": [model.jointPlacements[i].rotation for i in range(1, 7)],
+             "p_parent": [model.jointPlacements[i].translation for i in range(1, 7)],
+             "axis": [_AXIS_INDEX[joint.shortname()] for joint in model.joints[1:]],
+             "mass": [model.inertias[i].mass for i in range(1, 7)],
+             "com": [model.inertias[i].lever for i in range(1, 7)],
+             "inertia": [model.inertias[i].inertia for i in range(1, 7)],
+             "armature": model.armature, "gravity": model.gravity.linear,
+             "D": serial_rate_map(), "D_inv": serial_rate_map_inverse()}
+    flat = np.concatenate([np.asarray(parts[name], dtype=float).ravel() for name in FLAT_LAYOUT])
+    flat.flags.writeable = False
+    return flat
 
 
 def _body(link: LinkInertial) -> pin.Inertia:
@@ -148,6 +174,7 @@ def set_payload(dyn: DynamicsModel, payload: Payload) -> None:
             body += faceplate.act(pin.Inertia(load.mass, load.com, load.inertia))
     dyn.pin.inertias[6] = body
     dyn.payload = payload
+    dyn.flat = flat_constants(dyn.pin)
 
 
 def with_changes(dyn: DynamicsModel, payload: Payload | None = None, inertia_scale: float = 1.0,
