@@ -69,22 +69,23 @@ class SphereTree:
 class SphereModel:
     """Compiled-model constants (read-only arrays).
 
-    Chain: `origins` (6, 3) of the serial joints in their parents, `axes` (6, 3), `world_height`. Arm: the
-    nodes of every body's sphere tree stacked, `centre` (S, 3) in the link's URDF frame, `radius`, `left`,
-    `right` (absolute node indices, −1 at leaves), `root` (B,) each body's root node, `body_link` (B,) its chain
-    index. Obstacles (in the robot's WORLD): `obstacle_kind` (O,), `T_obstacle_world` (O, 4, 4),
+    Chain: `origins` (6, 3) of the serial joints in their parents, `axes` (6, 3) (each ±e_m), `world_height`.
+    Arm: the nodes of every body's sphere tree stacked, breadth first, `node` (S, 4) the centre in the link's
+    URDF frame and the radius, `child` (S,) the first of a node's two children (the second follows it; −1 at a
+    leaf), `root` (B,) each body's root node, `body_link` (B,) its chain index. Obstacles (in the robot's
+    WORLD): `obstacle_kind` (O,), `T_obstacle_world` (O, 4, 4),
     `obstacle_size` (O, 3) half sizes / (radius, half length, 0) / (radius, 0, 0). `pairs` (P, 2) body indices
     (an obstacle k is n_arm + k), self pairs first (`n_self`), `pair_id` (P,) each one's index in the
     CollisionModel's pairs. `reach` (6,): the farthest any body point can be from joint i's origin (the spacing
-    bound's lever arms, m)."""
+    bound's lever arms, m); `pair_reach` (P, 6): the same for the joints that move pair k's two bodies relative
+    to each other and the body they move (0 for the others), so that pair k's distance changes by at most
+    Σ_i pair_reach[k, i]·|Δq_i| (docs/cell.md)."""
 
     origins: np.ndarray
     axes: np.ndarray
     world_height: float
-    centre: np.ndarray
-    radius: np.ndarray
-    left: np.ndarray
-    right: np.ndarray
+    node: np.ndarray
+    child: np.ndarray
     root: np.ndarray
     body_link: np.ndarray
     obstacle_kind: np.ndarray
@@ -94,15 +95,31 @@ class SphereModel:
     pair_id: np.ndarray
     n_self: int
     reach: np.ndarray
+    pair_reach: np.ndarray
 
     @property
     def n_arm(self) -> int:
         return len(self.body_link)
 
+    @property
+    def centre(self) -> np.ndarray:
+        return self.node[:, :3]
+
+    @property
+    def radius(self) -> np.ndarray:
+        return self.node[:, 3]
+
+    @functools.cached_property
+    def obstacle_rows(self) -> np.ndarray:
+        """The top three rows of each T_obstacle_world, (O, 12) row by row: the kernels' layout."""
+        rows = np.ascontiguousarray(self.T_obstacle_world[:, :3, :].reshape(-1, 12))
+        rows.setflags(write=False)
+        return rows
+
     def args(self) -> tuple:
         """The arrays in the order the kernels take them."""
-        return (self.origins, self.axes, self.world_height, self.centre, self.radius, self.left, self.right,
-                self.root, self.body_link, self.obstacle_kind, self.T_obstacle_world, self.obstacle_size, self.pairs)
+        return (self.origins, self.axes, self.world_height, self.node, self.child, self.root, self.body_link,
+                self.obstacle_kind, self.obstacle_rows, self.obstacle_size, self.pairs)
 
 
 def thin_points(points: np.ndarray, voxel: float) -> np.ndarray:
@@ -217,32 +234,49 @@ def body_tree(robot: RobotModel, body: Body) -> SphereTree:
                        MAX_DEPTH + 4)
 
 
+def breadth_first(tree: SphereTree) -> tuple[np.ndarray, np.ndarray]:
+    """The tree's nodes (K, 4) (centre, radius) in breadth-first order and each one's first child (K,) (−1 at a
+    leaf): the two children of a node are neighbours, and the root is node 0."""
+    order, k = [0], 0
+    while k < len(order):
+        if tree.left[order[k]] >= 0:
+            order += [int(tree.left[order[k]]), int(tree.right[order[k]])]
+        k += 1
+    order = np.array(order)
+    new = np.empty(len(order), dtype=np.int64)
+    new[order] = np.arange(len(order))
+    child = np.where(tree.left[order] >= 0, new[np.maximum(tree.left[order], 0)], -1)
+    return np.column_stack([tree.centre[order], tree.radius[order]]), child
+
+
 def fit_sphere_model(robot: RobotModel, arm: list[Body], links: list[int], T_obstacles: list[np.ndarray],
                      obstacle_shapes: list[Shape], pairs, n_self: int, skip: frozenset = frozenset()) -> SphereModel:
     """Sphere trees on the arm bodies (each given in its link frame), the obstacles (in the robot's WORLD), and
     the pairs of the CollisionModel but those in `skip` (indices); the base link's self pairs become pairs with
     its bounding box."""
-    centre, radius, left, right, root = [], [], [], [], []
+    nodes, children, root, extent = [], [], [], []
     offset = 0
     for body in arm:
-        tree = body_tree(robot, body)
-        centre.append(tree.centre)
-        radius.append(tree.radius)
-        left.append(np.where(tree.left >= 0, tree.left + offset, -1))
-        right.append(np.where(tree.right >= 0, tree.right + offset, -1))
+        node, child = breadth_first(body_tree(robot, body))
+        nodes.append(node)
+        children.append(np.where(child >= 0, child + offset, -1))
         root.append(offset)
-        offset += len(tree.radius)
+        leaves = node[child < 0]
+        extent.append(float(np.max(np.linalg.norm(leaves[:, :3], axis=1) + leaves[:, 3])))
+        offset += len(node)
     chain = serial_chain(robot.geometry)
     origins = np.array([j.origin for j in chain])
     axes = np.array([j.axis for j in chain])
+    if not np.all(np.sort(np.abs(axes), axis=1) == [0.0, 0.0, 1.0]):
+        raise ValueError(f"the compiled chain turns about coordinate axes only, not {axes.tolist()}")
     link_arr = np.asarray(links, dtype=np.int64)
-    reach = np.zeros(6)
-    for i in range(1, 7):
-        for b, link in enumerate(link_arr):
-            if link < i:
-                continue
-            lever = float(np.sum(np.linalg.norm(origins[i:link], axis=1)))
-            reach[i - 1] = max(reach[i - 1], lever + float(np.linalg.norm(centre[b][0]) + radius[b][0]))
+    offsets = np.linalg.norm(origins, axis=1)
+    # body_reach[b, i]: the farthest a point of body b can be from joint i's origin, for the joints that move it
+    body_reach = np.zeros((len(arm), 6))
+    for b, link in enumerate(link_arr):
+        for i in range(link):
+            body_reach[b, i] = float(np.sum(offsets[i + 1:link])) + extent[b]
+    reach = body_reach.max(axis=0)
     shapes, placements = list(obstacle_shapes), list(T_obstacles)
     pair_id = np.array([k for k in range(len(pairs)) if k not in skip], dtype=np.int64)
     n_self = int(np.sum(pair_id < n_self))
@@ -257,13 +291,21 @@ def fit_sphere_model(robot: RobotModel, arm: list[Body], links: list[int], T_obs
         for k in range(n_self):
             if pairs[k, 0] in base:
                 pairs[k] = (pairs[k, 1], box)
+    pair_reach = np.zeros((len(pairs), 6))
+    for k, (a, b) in enumerate(pairs):
+        if b >= len(link_arr):
+            pair_reach[k] = body_reach[a]
+        else:
+            near, far = (a, b) if link_arr[a] <= link_arr[b] else (b, a)
+            moving = np.arange(6) >= link_arr[near]
+            pair_reach[k] = np.where(moving, body_reach[far], 0.0)
     obstacles = [_obstacle(s, T) for s, T in zip(shapes, placements)]
-    arrays = dict(origins=origins, axes=axes, centre=np.vstack(centre), radius=np.concatenate(radius),
-                  left=np.concatenate(left), right=np.concatenate(right), root=np.asarray(root, dtype=np.int64),
-                  body_link=link_arr, obstacle_kind=np.array([o[0] for o in obstacles], dtype=np.int64),
+    arrays = dict(origins=origins, axes=axes, node=np.vstack(nodes), child=np.concatenate(children),
+                  root=np.asarray(root, dtype=np.int64), body_link=link_arr,
+                  obstacle_kind=np.array([o[0] for o in obstacles], dtype=np.int64),
                   T_obstacle_world=np.array([o[1] for o in obstacles]).reshape(-1, 4, 4),
                   obstacle_size=np.array([o[2] for o in obstacles]).reshape(-1, 3), pairs=pairs, pair_id=pair_id,
-                  reach=reach)
+                  reach=reach, pair_reach=pair_reach)
     for value in arrays.values():
         value.setflags(write=False)
     return SphereModel(world_height=float(robot.geometry.world_height), n_self=n_self, **arrays)
@@ -272,195 +314,242 @@ def fit_sphere_model(robot: RobotModel, arm: list[Body], links: list[int], T_obs
 # ---------------------------------------------------------------- compiled kernels
 
 
-@numba.njit(cache=True, fastmath=False)
-def _link_frames(J, origins, axes, world_height, T):
-    """Link frames (7, 4, 4) in the robot's WORLD for pendant joints J (serial q3 = J3 + J2), by the URDF
-    chain: T_i = T_{i-1}·Trans(o_i)·Rot(ω_i, q_i) (Rodrigues, Modern Robotics eq. 3.51)."""
-    for r in range(4):
-        for c in range(4):
-            T[0, r, c] = 1.0 if r == c else 0.0
-    T[0, 2, 3] = -world_height
-    for i in range(6):
-        q = J[i] + (J[1] if i == 2 else 0.0)
-        wx, wy, wz = axes[i, 0], axes[i, 1], axes[i, 2]
-        s, c = np.sin(q), np.cos(q)
-        v = 1.0 - c
-        R00, R01, R02 = c + wx * wx * v, wx * wy * v - wz * s, wx * wz * v + wy * s
-        R10, R11, R12 = wy * wx * v + wz * s, c + wy * wy * v, wy * wz * v - wx * s
-        R20, R21, R22 = wz * wx * v - wy * s, wz * wy * v + wx * s, c + wz * wz * v
-        for r in range(3):
-            a0, a1, a2 = T[i, r, 0], T[i, r, 1], T[i, r, 2]
-            T[i + 1, r, 3] = T[i, r, 3] + a0 * origins[i, 0] + a1 * origins[i, 1] + a2 * origins[i, 2]
-            T[i + 1, r, 0] = a0 * R00 + a1 * R10 + a2 * R20
-            T[i + 1, r, 1] = a0 * R01 + a1 * R11 + a2 * R21
-            T[i + 1, r, 2] = a0 * R02 + a1 * R12 + a2 * R22
-        T[i + 1, 3, 0], T[i + 1, 3, 1], T[i + 1, 3, 2], T[i + 1, 3, 3] = 0.0, 0.0, 0.0, 1.0
+#: π/2 split for Cody–Waite range reduction: the high part has 33 significant bits, so k·PIO2_HI is exact for
+#: |k| < 2²⁰; the low part carries the rest (fdlibm's pio2_1, pio2_1t).
+PIO2_HI = 1.57079632673412561417e+00
+PIO2_LO = 6.07710050650619224932e-11
+#: Depth-first stacks hold this many entries: more than two trees' depths together (MAX_DEPTH + 4 each).
+STACK = 64
 
 
 @numba.njit(cache=True, inline="always")
-def _place(T, link, p, out):
+def _cos_sin(q):
+    """(cos q, sin q) by range reduction to r = q − k·π/2, |r| ≤ π/4, and the Taylor series of both to r¹⁸
+    (the first term left out is below 10⁻¹⁹); branch-free in the quadrant: about ten times cheaper than libm's
+    sin and cos."""
+    k = np.floor(q * (2.0 / np.pi) + 0.5)
+    r = (q - k * PIO2_HI) - k * PIO2_LO
+    r2 = r * r
+    s = r * (1.0 + r2 * (-1.0 / 6.0 + r2 * (1.0 / 120.0 + r2 * (-1.0 / 5040.0 + r2 * (1.0 / 362880.0 + r2 * (
+        -1.0 / 39916800.0 + r2 * (1.0 / 6227020800.0 + r2 * (-1.0 / 1307674368000.0 + r2 * (
+            1.0 / 355687428096000.0)))))))))
+    c = 1.0 + r2 * (-0.5 + r2 * (1.0 / 24.0 + r2 * (-1.0 / 720.0 + r2 * (1.0 / 40320.0 + r2 * (
+        -1.0 / 3628800.0 + r2 * (1.0 / 479001600.0 + r2 * (-1.0 / 87178291200.0 + r2 * (
+            1.0 / 20922789888000.0 + r2 * (-1.0 / 6402373705728000.0)))))))))
+    quadrant = int(k) & 3
+    x, y = (s, c) if quadrant & 1 else (c, s)
+    return (1 - 2 * (((quadrant + 1) >> 1) & 1)) * x, (1 - 2 * ((quadrant >> 1) & 1)) * y
+
+
+@numba.njit(cache=True, inline="always")
+def _link_frames(J, origins, axes, world_height, T):
+    """Link frames (7, 12) in the robot's WORLD, the top three rows of each, for pendant joints J (serial
+    q3 = J3 + J2), by the URDF chain T_i = T_{i-1}·Trans(o_i)·Rot(ω_i, q_i). Every axis ω_i is ±e_m
+    (fit_sphere_model checks it), so the rotation turns the two other columns of T_{i-1} in their plane
+    (Modern Robotics eq. 3.51 with ω = ±e_m)."""
+    for c in range(12):
+        T[0, c] = 0.0
+    T[0, 0], T[0, 5], T[0, 10], T[0, 11] = 1.0, 1.0, 1.0, -world_height
+    for i in range(6):
+        m = 0
+        if abs(axes[i, 1]) > abs(axes[i, m]):
+            m = 1
+        if abs(axes[i, 2]) > abs(axes[i, m]):
+            m = 2
+        u, v = (m + 1) % 3, (m + 2) % 3
+        c, s = _cos_sin(J[i] + (J[1] if i == 2 else 0.0))
+        s *= axes[i, m]
+        ox, oy, oz = origins[i, 0], origins[i, 1], origins[i, 2]
+        for r in range(0, 12, 4):
+            a0, a1, a2 = T[i, r], T[i, r + 1], T[i, r + 2]
+            T[i + 1, r + 3] = T[i, r + 3] + a0 * ox + a1 * oy + a2 * oz
+            T[i + 1, r + m] = T[i, r + m]
+            T[i + 1, r + u] = c * T[i, r + u] + s * T[i, r + v]
+            T[i + 1, r + v] = c * T[i, r + v] - s * T[i, r + u]
+
+
+@numba.njit(cache=True, inline="always")
+def _compose(A, B, M):
+    """M = A·B (rigid 3×4 rows, each (12,))."""
+    for r in range(0, 12, 4):
+        x, y, z = A[r], A[r + 1], A[r + 2]
+        for c in range(4):
+            M[r + c] = x * B[c] + y * B[4 + c] + z * B[8 + c]
+        M[r + 3] += A[r + 3]
+
+
+@numba.njit(cache=True, inline="always")
+def _relative(A, B, M):
+    """M = A⁻¹·B: frame B in frame A (rigid 3×4 rows)."""
     for r in range(3):
-        out[r] = T[link, r, 0] * p[0] + T[link, r, 1] * p[1] + T[link, r, 2] * p[2] + T[link, r, 3]
+        for c in range(3):
+            M[4 * r + c] = A[r] * B[c] + A[4 + r] * B[4 + c] + A[8 + r] * B[8 + c]
+        M[4 * r + 3] = A[r] * (B[3] - A[3]) + A[4 + r] * (B[7] - A[7]) + A[8 + r] * (B[11] - A[11])
 
 
-@numba.njit(cache=True)
-def _to_obstacle(T, p):
-    x = T[0, 0] * p[0] + T[0, 1] * p[1] + T[0, 2] * p[2] + T[0, 3]
-    y = T[1, 0] * p[0] + T[1, 1] * p[1] + T[1, 2] * p[2] + T[1, 3]
-    z = T[2, 0] * p[0] + T[2, 1] * p[1] + T[2, 2] * p[2] + T[2, 3]
-    return x, y, z
-
-
-@numba.njit(cache=True)
-def _obstacle_distance(kind, T, size, p, r):
-    """Signed distance from the sphere (p, r) to an obstacle (negative: overlap depth)."""
-    x, y, z = _to_obstacle(T, p)
-    if kind == 2:
-        return np.sqrt(x * x + y * y + z * z) - size[0] - r
-    if kind == 1:
+@numba.njit(cache=True, inline="always")
+def _shape_distance(kind, size, x, y, z):
+    """Signed distance from the point (x, y, z), in its frame, to an obstacle of `kind` and `size` (negative
+    inside)."""
+    if kind == SPHERE:
+        return np.sqrt(x * x + y * y + z * z) - size[0]
+    if kind == CYLINDER:
         q0 = np.sqrt(x * x + y * y) - size[0]
         q1 = abs(z) - size[1]
-        outside = np.sqrt(max(q0, 0.0) ** 2 + max(q1, 0.0) ** 2)
-        return outside + min(max(q0, q1), 0.0) - r
+        a, b = max(q0, 0.0), max(q1, 0.0)
+        return np.sqrt(a * a + b * b) + min(max(q0, q1), 0.0)
     q0, q1, q2 = abs(x) - size[0], abs(y) - size[1], abs(z) - size[2]
-    outside = np.sqrt(max(q0, 0.0) ** 2 + max(q1, 0.0) ** 2 + max(q2, 0.0) ** 2)
-    return outside + min(max(q0, max(q1, q2)), 0.0) - r
+    a, b, c = max(q0, 0.0), max(q1, 0.0), max(q2, 0.0)
+    return np.sqrt(a * a + b * b + c * c) + min(max(q0, max(q1, q2)), 0.0)
 
 
-@numba.njit(cache=True)
-def _pair_distance(k, bound, T, centre, radius, left, right, root, body_link, obstacle_kind, T_obstacle_world,
-                   obstacle_size, pairs, stack, pa, pb):
-    """The sphere distance of pair k at the link frames T, searched no farther than `bound` (returned when
-    nothing is nearer): branch and bound down one tree (arm–obstacle) or two (arm–arm)."""
-    n_arm = body_link.shape[0]
+@numba.njit(cache=True, inline="always")
+def _self_distance(M, node, child, root_a, root_b, bound, first, stack):
+    """Branch and bound down two trees, body b's placed in body a's link frame by M (below `bound`); the
+    stack holds pairs of node indices, flat."""
     best = bound
-    a, b = pairs[k, 0], pairs[k, 1]
-    la = body_link[a]
-    if b < n_arm:
-        lb = body_link[b]
-        stack[0, 0], stack[0, 1] = root[a], root[b]
-        top = 1
-        while top > 0:
-            top -= 1
-            i, j = stack[top, 0], stack[top, 1]
-            _place(T, la, centre[i], pa)
-            _place(T, lb, centre[j], pb)
-            dx, dy, dz = pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]
-            d = np.sqrt(dx * dx + dy * dy + dz * dz) - radius[i] - radius[j]
-            if d >= best:
-                continue
-            leaf_i, leaf_j = left[i] < 0, left[j] < 0
-            if leaf_i and leaf_j:
-                best = d
-            elif leaf_j or (not leaf_i and radius[i] >= radius[j]):
-                stack[top, 0], stack[top, 1] = left[i], j
-                stack[top + 1, 0], stack[top + 1, 1] = right[i], j
-                top += 2
-            else:
-                stack[top, 0], stack[top, 1] = i, left[j]
-                stack[top + 1, 0], stack[top + 1, 1] = i, right[j]
-                top += 2
-        return best
-    o = b - n_arm
-    stack[0, 0] = root[a]
+    stack[0], stack[1] = root_a, root_b
     top = 1
     while top > 0:
         top -= 1
-        i = stack[top, 0]
-        _place(T, la, centre[i], pa)
-        d = _obstacle_distance(obstacle_kind[o], T_obstacle_world[o], obstacle_size[o], pa, radius[i])
+        i, j = stack[2 * top], stack[2 * top + 1]
+        x, y, z = node[j, 0], node[j, 1], node[j, 2]
+        dx = M[0] * x + M[1] * y + M[2] * z + M[3] - node[i, 0]
+        dy = M[4] * x + M[5] * y + M[6] * z + M[7] - node[i, 1]
+        dz = M[8] * x + M[9] * y + M[10] * z + M[11] - node[i, 2]
+        d = np.sqrt(dx * dx + dy * dy + dz * dz) - node[i, 3] - node[j, 3]
         if d >= best:
             continue
-        if left[i] < 0:
+        ci, cj = child[i], child[j]
+        if ci < 0 and cj < 0:
             best = d
+            if first:
+                return best
+        elif cj < 0 or (ci >= 0 and node[i, 3] >= node[j, 3]):
+            stack[2 * top], stack[2 * top + 1], stack[2 * top + 2], stack[2 * top + 3] = ci, j, ci + 1, j
+            top += 2
         else:
-            stack[top, 0] = left[i]
-            stack[top + 1, 0] = right[i]
+            stack[2 * top], stack[2 * top + 1], stack[2 * top + 2], stack[2 * top + 3] = i, cj, i, cj + 1
+            top += 2
+    return best
+
+
+@numba.njit(cache=True, inline="always")
+def _cell_distance(M, node, child, root_a, kind, size, bound, first, stack):
+    """Branch and bound down one tree, placed in the obstacle's frame by M (below `bound`)."""
+    best = bound
+    stack[0] = root_a
+    top = 1
+    while top > 0:
+        top -= 1
+        i = stack[top]
+        x, y, z = node[i, 0], node[i, 1], node[i, 2]
+        d = _shape_distance(kind, size, M[0] * x + M[1] * y + M[2] * z + M[3], M[4] * x + M[5] * y + M[6] * z + M[7],
+                            M[8] * x + M[9] * y + M[10] * z + M[11]) - node[i, 3]
+        if d >= best:
+            continue
+        c = child[i]
+        if c < 0:
+            best = d
+            if first:
+                return best
+        else:
+            stack[top] = c
+            stack[top + 1] = c + 1
             top += 2
     return best
 
 
 @numba.njit(cache=True)
-def _clearance_one(J, origins, axes, world_height, centre, radius, left, right, root, body_link, obstacle_kind,
-                   T_obstacle_world, obstacle_size, pairs, stop_below, T, stack, pa, pb, per_pair):
-    """Smallest signed distance over the pairs and the pair that has it (branch and bound down the sphere
-    trees). With a finite `stop_below` it is a screen: branches no closer than that are never opened, and it
-    returns at the first pair below it (else `stop_below` itself, pair −1); −inf gives the model's minimum.
-    When `per_pair` has a row per pair, each pair is searched on its own, no farther than `stop_below` (a cap:
-    a pair at the cap is at least that far), and its distance written there."""
+def _clearance_one(J, origins, axes, world_height, node, child, root, body_link, obstacle_kind, T_obstacle_world,
+                   obstacle_size, pairs, bound, screen, T, M, stack, per_pair):
+    """Smallest signed distance over the pairs below `bound` and the pair that has it (branch and bound down
+    the sphere trees, every pair searched no farther than the best so far; `bound` and pair −1 when nothing
+    is nearer). With `screen` it is a yes/no test: it returns at the first pair of leaves closer than `bound`
+    (a value below it, not the minimum). When `per_pair` has a row per pair, each pair is searched on its
+    own, no farther than `bound`, and its distance written there."""
     _link_frames(J, origins, axes, world_height, T)
+    n_arm = body_link.shape[0]
     each = per_pair.shape[0] == pairs.shape[0]
-    best, best_pair = (stop_below if np.isfinite(stop_below) else np.inf), -1
+    best, best_pair = bound, -1
     for k in range(pairs.shape[0]):
-        d = _pair_distance(k, stop_below if each else best, T, centre, radius, left, right, root, body_link,
-                           obstacle_kind, T_obstacle_world, obstacle_size, pairs, stack, pa, pb)
+        a, b = pairs[k, 0], pairs[k, 1]
+        if b < n_arm:
+            _relative(T[body_link[a]], T[body_link[b]], M)
+            d = _self_distance(M, node, child, root[a], root[b], bound if each else best, screen and not each, stack)
+        else:
+            _compose(T_obstacle_world[b - n_arm], T[body_link[a]], M)
+            d = _cell_distance(M, node, child, root[a], obstacle_kind[b - n_arm], obstacle_size[b - n_arm],
+                               bound if each else best, screen and not each, stack)
         if each:
             per_pair[k] = d
         if d < best:
             best, best_pair = d, k
-            if not each and best < stop_below:
+            if screen and not each:
                 break
     return best, best_pair
 
 
 @numba.njit(cache=True, parallel=True)
-def _clearance_batch(J, origins, axes, world_height, centre, radius, left, right, root, body_link, obstacle_kind,
-                     T_obstacle_world, obstacle_size, pairs, stop_below, out, pair):
+def _clearance_batch(J, origins, axes, world_height, node, child, root, body_link, obstacle_kind, T_obstacle_world,
+                     obstacle_size, pairs, bound, screen, out, pair):
+    """_clearance_one over the rows of J, in chunks spread over the cores."""
     n = J.shape[0]
-    chunk = 256
+    chunk = 1024
     for c in numba.prange((n + chunk - 1) // chunk):
-        T = np.empty((7, 4, 4))
-        stack = np.empty((4 * MAX_DEPTH + 8, 2), dtype=np.int64)
-        pa, pb = np.empty(3), np.empty(3)
+        T, M = np.empty((7, 12)), np.empty(12)
+        stack = np.empty(2 * STACK, dtype=np.int64)
         none = np.empty(0)
         for k in range(c * chunk, min(n, (c + 1) * chunk)):
-            out[k], pair[k] = _clearance_one(J[k], origins, axes, world_height, centre, radius, left, right, root,
-                                             body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs,
-                                             stop_below, T, stack, pa, pb, none)
+            out[k], pair[k] = _clearance_one(J[k], origins, axes, world_height, node, child, root, body_link,
+                                             obstacle_kind, T_obstacle_world, obstacle_size, pairs, bound, screen,
+                                             T, M, stack, none)
 
 
 @numba.njit(cache=True)
-def _clearance_serial(J, origins, axes, world_height, centre, radius, left, right, root, body_link, obstacle_kind,
-                      T_obstacle_world, obstacle_size, pairs, stop_below, out, pair, per_pair):
+def _clearance_serial(J, origins, axes, world_height, node, child, root, body_link, obstacle_kind, T_obstacle_world,
+                      obstacle_size, pairs, bound, screen, out, pair, per_pair):
     """_clearance_batch on one thread (small batches, where starting threads costs more than it saves); with a
     (N, P) `per_pair` every pair's distance."""
-    T = np.empty((7, 4, 4))
-    stack = np.empty((4 * MAX_DEPTH + 8, 2), dtype=np.int64)
-    pa, pb = np.empty(3), np.empty(3)
+    T, M = np.empty((7, 12)), np.empty(12)
+    stack = np.empty(2 * STACK, dtype=np.int64)
     for k in range(J.shape[0]):
-        out[k], pair[k] = _clearance_one(J[k], origins, axes, world_height, centre, radius, left, right, root,
-                                         body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs,
-                                         stop_below, T, stack, pa, pb, per_pair[k])
+        out[k], pair[k] = _clearance_one(J[k], origins, axes, world_height, node, child, root, body_link,
+                                         obstacle_kind, T_obstacle_world, obstacle_size, pairs, bound, screen, T, M,
+                                         stack, per_pair[k])
 
 
-def sphere_clearance(model: SphereModel, J, stop_below: float = -np.inf) -> tuple[np.ndarray, np.ndarray]:
+def sphere_clearance(model: SphereModel, J, stop_below: float = -np.inf, parallel: bool | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:
     """(clearance (N,) m, pair index (N,) in the CollisionModel's pairs) of the approximate model for pendant
     joints J (N, 6); never more than the exact clearance of those pairs. With `stop_below` each row is a yes/no
-    screen: a value below it at the first pair closer than that, else `stop_below` itself (pair −1)."""
+    screen: a value below it at the first pair of spheres closer than that, else `stop_below` itself (pair
+    −1). Batches of PARALLEL_FROM rows or more are spread over the cores unless `parallel` says otherwise."""
     J = np.ascontiguousarray(np.atleast_2d(np.asarray(J, dtype=float)))
     out = np.empty(len(J))
     pair = np.empty(len(J), dtype=np.int64)
     if len(model.pairs) == 0:
         out[:], pair[:] = np.inf, -1
         return out, pair
-    if len(J) < PARALLEL_FROM:
-        _clearance_serial(J, *model.args(), float(stop_below), out, pair, np.empty((len(J), 0)))
+    screen = bool(np.isfinite(stop_below))
+    bound = float(stop_below) if screen else np.inf
+    if not (len(J) >= PARALLEL_FROM if parallel is None else parallel):
+        _clearance_serial(J, *model.args(), bound, screen, out, pair, np.empty((len(J), 0)))
     else:
-        _clearance_batch(J, *model.args(), float(stop_below), out, pair)
+        _clearance_batch(J, *model.args(), bound, screen, out, pair)
     return out, np.where(pair >= 0, model.pair_id[np.maximum(pair, 0)], -1)
 
 
 def sphere_clearance_capped(model: SphereModel, J, cap: float) -> tuple[np.ndarray, np.ndarray]:
-    """sphere_clearance (N,), (N,) with every pair searched no farther than `cap`: exact below the cap, the cap
-    itself (pair −1) where nothing is nearer."""
+    """sphere_clearance (N,), (N,) searched no farther than `cap`: the minimum where it is below the cap, the
+    cap itself (pair −1) where nothing is nearer."""
     J = np.ascontiguousarray(np.atleast_2d(np.asarray(J, dtype=float)))
     out, pair = np.empty(len(J)), np.empty(len(J), dtype=np.int64)
     if len(model.pairs) == 0:
         out[:], pair[:] = np.inf, -1
         return out, pair
-    _clearance_serial(J, *model.args(), float(cap), out, pair, np.empty((len(J), len(model.pairs))))
-    out = np.minimum(out, cap)
-    return out, np.where((pair >= 0) & (out < cap), model.pair_id[np.maximum(pair, 0)], -1)
+    _clearance_serial(J, *model.args(), float(cap), False, out, pair, np.empty((len(J), 0)))
+    return out, np.where(pair >= 0, model.pair_id[np.maximum(pair, 0)], -1)
 
 
 def sphere_pair_clearance(model: SphereModel, J, cap: float = np.inf) -> np.ndarray:
@@ -468,95 +557,108 @@ def sphere_pair_clearance(model: SphereModel, J, cap: float = np.inf) -> np.ndar
     searched no farther than `cap` (a pair at the cap is at least that far)."""
     J = np.ascontiguousarray(np.asarray(J, dtype=float).reshape(1, 6))
     per_pair = np.empty((1, len(model.pairs)))
-    _clearance_serial(J, *model.args(), float(cap), np.empty(1), np.empty(1, dtype=np.int64), per_pair)
+    _clearance_serial(J, *model.args(), float(cap), False, np.empty(1), np.empty(1, dtype=np.int64), per_pair)
     return per_pair[0]
+
+
+@numba.njit(cache=True)
+def _frames_of(J, origins, axes, world_height, T):
+    _link_frames(J, origins, axes, world_height, T)
 
 
 def link_frames_compiled(model: SphereModel, J) -> np.ndarray:
     """The compiled kernel's link frames (7, 4, 4) for one pendant joint vector (checked against FK in tests)."""
-    T = np.empty((7, 4, 4))
-    _link_frames(np.asarray(J, dtype=float), model.origins, model.axes, model.world_height, T)
-    return T
+    T = np.empty((7, 12))
+    _frames_of(np.asarray(J, dtype=float), model.origins, model.axes, model.world_height, T)
+    return np.concatenate([T.reshape(7, 3, 4), np.tile([0.0, 0.0, 0.0, 1.0], (7, 1, 1))], axis=1)
 
 
 def world_spheres(model: SphereModel, J) -> tuple[np.ndarray, np.ndarray]:
     """The leaf spheres' centres (S, 3) in the robot's WORLD and radii (S,) at one joint vector (for drawing)."""
     T = link_frames_compiled(model, J)
-    owner = np.zeros(len(model.radius), dtype=np.int64)
-    bounds = list(model.root) + [len(model.radius)]
+    owner = np.zeros(len(model.node), dtype=np.int64)
+    bounds = list(model.root) + [len(model.node)]
     for b in range(model.n_arm):
         owner[bounds[b]:bounds[b + 1]] = model.body_link[b]
-    leaves = np.flatnonzero(model.left < 0)
+    leaves = np.flatnonzero(model.child < 0)
     link = owner[leaves]
     centres = np.einsum("sij,sj->si", T[link, :3, :3], model.centre[leaves]) + T[link, :3, 3]
     return centres, model.radius[leaves]
 
 
 @numba.njit(cache=True)
-def _advance(J_a, J_b, reach, margin, max_steps, origins, axes, world_height, centre, radius, left, right, root,
-             body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs, T, stack, pa, pb):
-    """Conservative advancement along J_a → J_b. Pair k's distance changes by at most δ_k·Δs over a step Δs,
-    with δ_k = Σ ρ_i |Δq_i| over the joints that move one of its bodies relative to the other (all joints up to
-    the arm body's link against an obstacle; the joints between the two links of a self pair). At s each pair
-    at d_k allows Δs = (d_k − margin) / δ_k; the smallest is taken. True when s reaches 1, False at a sample
-    closer than the margin + ADVANCE_TOLERANCE_M (so that a segment grazing the margin is refused in a bounded
-    number of steps rather than approached ever more slowly), or after max_steps. Each pair is searched no farther than it takes to allow twice
-    the last step (a pair at that cap allows that step), so far pairs are never opened."""
-    n_arm = body_link.shape[0]
-    dq = np.empty(6)
-    for i in range(6):
-        dq[i] = abs(J_b[i] - J_a[i] + ((J_b[1] - J_a[1]) if i == 2 else 0.0)) * reach[i]
-    lever = np.zeros(pairs.shape[0])
-    for k in range(pairs.shape[0]):
-        a, b = pairs[k, 0], pairs[k, 1]
-        lo, hi = (0, body_link[a]) if b >= n_arm else (min(body_link[a], body_link[b]), max(body_link[a], body_link[b]))
-        for i in range(lo, hi):
-            lever[k] += dq[i]
-    J = np.empty(6)
-    s, last = 0.0, 1.0 / 64.0
+def _advance(J_a, J_b, pair_reach, margin, max_steps, origins, axes, world_height, node, child, root, body_link,
+             obstacle_kind, T_obstacle_world, obstacle_size, pairs, T, M, stack, J, lever, until, last):
+    """Conservative advancement along J_a → J_b, pair by pair. Pair k's distance changes by at most δ_k·Δs over
+    a step Δs, with δ_k = Σ_i pair_reach[k, i]·|Δq_i| (the joints that move its bodies relative to each
+    other). A pair at d_k at s is clear until s + (d_k − margin) / δ_k; the arm is placed at the earliest such
+    end and only the pairs whose certificates end there are measured again, so far pairs are measured once.
+    True when every certificate reaches s = 1; False at a pair closer than the margin + ADVANCE_TOLERANCE_M
+    (so that a segment grazing the margin is refused in a bounded number of steps rather than approached ever
+    more slowly), or after max_steps placements. Each pair is searched no farther than it takes to allow twice
+    its last step (a pair at that cap allows that step), so its far branches are never opened."""
+    n_pairs, n_arm = pairs.shape[0], body_link.shape[0]
+    for k in range(n_pairs):
+        lever[k] = 0.0
+        for i in range(6):
+            dq = J_b[i] - J_a[i] + ((J_b[1] - J_a[1]) if i == 2 else 0.0)
+            lever[k] += pair_reach[k, i] * abs(dq)
+        until[k] = 0.0
+        last[k] = 1.0 / 64.0
+    refuse = margin + ADVANCE_TOLERANCE_M
     for _ in range(max_steps):
+        s = 1.0
+        for k in range(n_pairs):
+            s = min(s, until[k])
         if s >= 1.0:
             return True
         for i in range(6):
             J[i] = J_a[i] + s * (J_b[i] - J_a[i])
         _link_frames(J, origins, axes, world_height, T)
-        step = min(1.0 - s, 2.0 * last)
-        for k in range(pairs.shape[0]):
-            d = _pair_distance(k, margin + ADVANCE_TOLERANCE_M + lever[k] * step, T, centre, radius, left, right, root,
-                               body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs, stack, pa, pb)
-            if d < margin + ADVANCE_TOLERANCE_M:
+        for k in range(n_pairs):
+            if until[k] > s:
+                continue
+            cap = refuse + lever[k] * min(1.0 - s, 2.0 * last[k])
+            a, b = pairs[k, 0], pairs[k, 1]
+            if b < n_arm:
+                _relative(T[body_link[a]], T[body_link[b]], M)
+                d = _self_distance(M, node, child, root[a], root[b], cap, False, stack)
+            else:
+                _compose(T_obstacle_world[b - n_arm], T[body_link[a]], M)
+                d = _cell_distance(M, node, child, root[a], obstacle_kind[b - n_arm], obstacle_size[b - n_arm], cap,
+                                   False, stack)
+            if d < refuse:
                 return False
-            if lever[k] > 0.0:
-                step = min(step, (d - margin) / lever[k])
-        last = max(step, 1e-9)
-        s = min(1.0, s + last)
+            last[k] = max((d - margin) / lever[k], 1e-9) if lever[k] > 0.0 else 1.0
+            until[k] = s + last[k]
     return False
 
 
 @numba.njit(cache=True)
-def _first_clear_via(J_a, J_b, vias, reach, margin, max_steps, origins, axes, world_height, centre, radius, left,
-                     right, root, body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs):
+def _first_clear_via(J_a, J_b, vias, pair_reach, margin, max_steps, origins, axes, world_height, node, child, root,
+                     body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs):
     """Index of the first via v with J_a → v → J_b clear (conservative advancement), −1 when none is."""
-    T = np.empty((7, 4, 4))
-    stack = np.empty((4 * MAX_DEPTH + 16, 2), dtype=np.int64)
-    pa, pb = np.empty(3), np.empty(3)
+    T, M, J = np.empty((7, 12)), np.empty(12), np.empty(6)
+    stack = np.empty(2 * STACK, dtype=np.int64)
+    lever, until, last = np.empty(pairs.shape[0]), np.empty(pairs.shape[0]), np.empty(pairs.shape[0])
     for k in range(vias.shape[0]):
-        if _advance(J_a, vias[k], reach, margin, max_steps, origins, axes, world_height, centre, radius, left, right,
-                    root, body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs, T, stack, pa, pb) \
-                and _advance(vias[k], J_b, reach, margin, max_steps, origins, axes, world_height, centre, radius, left,
-                             right, root, body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs, T, stack,
-                             pa, pb):
+        if _advance(J_a, vias[k], pair_reach, margin, max_steps, origins, axes, world_height, node, child, root,
+                    body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs, T, M, stack, J, lever, until,
+                    last) \
+                and _advance(vias[k], J_b, pair_reach, margin, max_steps, origins, axes, world_height, node, child,
+                             root, body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs, T, M, stack, J,
+                             lever, until, last):
             return k
     return -1
 
 
-#: Conservative advancement gives up after this many steps along one segment (it is then "not clear").
+#: Conservative advancement gives up after this many placements along one segment (it is then "not clear").
 MAX_ADVANCE_STEPS = 2000
 
 
 def segment_clear_advancing(model: SphereModel, J_a, J_b, margin: float) -> bool:
     """True when the spheres keep `margin` all along the joint-space segment J_a → J_b (conservative
-    advancement: a certificate with as few samples as the free space allows)."""
+    advancement: a certificate with as few placements as the free space allows)."""
     vias = np.ascontiguousarray(np.asarray(J_b, float).reshape(1, 6))
     J_a = np.ascontiguousarray(np.asarray(J_a, float))
     return first_clear_via(model, J_a, J_a, vias, margin) == 0
@@ -564,9 +666,9 @@ def segment_clear_advancing(model: SphereModel, J_a, J_b, margin: float) -> bool
 
 def first_clear_via(model: SphereModel, J_a, J_b, vias, margin: float) -> int:
     """Index of the first of `vias` (K, 6) through which J_a → via → J_b is clear on the spheres, −1 if none."""
-    a = model.args()
-    return int(_first_clear_via(np.asarray(J_a, float), np.asarray(J_b, float), np.ascontiguousarray(vias, dtype=float),
-                                model.reach, float(margin), MAX_ADVANCE_STEPS, *a))
+    return int(_first_clear_via(np.ascontiguousarray(J_a, dtype=float), np.ascontiguousarray(J_b, dtype=float),
+                                np.ascontiguousarray(vias, dtype=float), model.pair_reach, float(margin),
+                                MAX_ADVANCE_STEPS, *model.args()))
 
 
 @numba.njit(cache=True)
@@ -584,14 +686,14 @@ def _point_at(path, n, cum, s, out):
 
 
 @numba.njit(cache=True)
-def _shortcut(path, picks, patience, reach, margin, max_steps, origins, axes, world_height, centre, radius, left,
-              right, root, body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs):
+def _shortcut(path, picks, patience, reach, pair_reach, margin, max_steps, origins, axes, world_height, node, child,
+              root, body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs):
     """Random shortcuts (Geraerts & Overmars 2007): for each row (a, b) of `picks` (uniform in [0, 1)), the
     points at δ-lengths a·L and b·L along the path are joined straight when conservative advancement clears
     the segment; stops after `patience` refusals in a row. Returns the new path's rows."""
-    T = np.empty((7, 4, 4))
-    stack = np.empty((4 * MAX_DEPTH + 16, 2), dtype=np.int64)
-    pa, pb = np.empty(3), np.empty(3)
+    T, M, J = np.empty((7, 12)), np.empty(12), np.empty(6)
+    stack = np.empty(2 * STACK, dtype=np.int64)
+    lever, until, last = np.empty(pairs.shape[0]), np.empty(pairs.shape[0]), np.empty(pairs.shape[0])
     size = path.shape[0] + picks.shape[0] + 1
     buf, tmp = np.empty((size, 6)), np.empty((size, 6))
     n = path.shape[0]
@@ -616,8 +718,9 @@ def _shortcut(path, picks, patience, reach, margin, max_steps, origins, axes, wo
         ib = _point_at(buf, n, cum, b, qb)
         if ib <= ia:
             continue
-        if not _advance(qa, qb, reach, margin, max_steps, origins, axes, world_height, centre, radius, left, right,
-                        root, body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs, T, stack, pa, pb):
+        if not _advance(qa, qb, pair_reach, margin, max_steps, origins, axes, world_height, node, child, root,
+                        body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs, T, M, stack, J, lever, until,
+                        last):
             misses += 1
             continue
         m = 0
@@ -644,4 +747,4 @@ def shortcut_path(model: SphereModel, path, picks, margin: float, patience: int)
     """`_shortcut` on the model: the path (K, 6) shortened by the straight joins in `picks` (R, 2) that keep
     `margin` on the spheres."""
     return _shortcut(np.ascontiguousarray(path, dtype=float), np.ascontiguousarray(picks, dtype=float),
-                     int(patience), model.reach, float(margin), MAX_ADVANCE_STEPS, *model.args())
+                     int(patience), model.reach, model.pair_reach, float(margin), MAX_ADVANCE_STEPS, *model.args())
