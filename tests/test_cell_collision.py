@@ -278,3 +278,100 @@ def test_the_cell_picture_is_drawn(tmp_path, thesis):
     cell, world, _ = thesis
     path = cell_figure(cell, np.zeros(6), tmp_path / "cell.png", world=world)
     assert path.stat().st_size > 10_000
+
+
+@pytest.fixture(scope="module")
+def pillar():
+    """A pillar in the way of a J1 swing with the TCP low (benchmarks/cell_problem.py's problem)."""
+    T = np.eye(4)
+    T[:3, 3] = [1.9, 0.0, -0.5]
+    T_tube = np.eye(4)
+    T_tube[2, 3] = 0.30
+    geometry = CellGeometry(obstacles=(Body("pillar", Cylinder(0.1, 1.6), T),),
+                            tool=(Body("tube", Cylinder(0.06, 0.56), T_tube),), clearance=0.02)
+    model = build_collision_model(ROBOT, TOOL, geometry)
+    return model, model.create_data()
+
+
+def _full_verdict(model, data, J, clearance):
+    from armtwin.cell.collision import Verdict, compute_all_distances
+
+    d = compute_all_distances(model, data, J).distance_m
+    return Verdict.COLLIDES if d <= 0.0 else Verdict.TOO_CLOSE if d < clearance else Verdict.CLEAR
+
+
+def test_the_screened_verdicts_equal_the_full_mesh_check(pillar):
+    from armtwin.cell.collision import Verdict, classify
+
+    model, data = pillar
+    near = [[j1, j2, np.radians(-30), 0.0, np.radians(-60), 0.0] for j2 in np.radians([20, 30, 40, 50])
+            for j1 in np.radians(np.linspace(-20, 20, 9))]
+    J = np.vstack([near, _random_joints(60, seed=11)])
+    full = np.array([_full_verdict(model, data, row, model.clearance) for row in J])
+    assert set(full) == {Verdict.CLEAR, Verdict.TOO_CLOSE, Verdict.COLLIDES}
+    np.testing.assert_array_equal(classify(model, data, J, model.clearance), full)
+
+
+@pytest.mark.parametrize("J2, J3", [(0, -30), (5, -30), (10, -30), (0, -10), (20, -30)])
+def test_the_decision_along_a_path_equals_the_full_mesh_check(pillar, J2, J3):
+    from armtwin.cell.collision import compute_all_distances, resample
+
+    model, data = pillar
+    path = np.radians([[-40, J2, J3, 0, -60, 0], [40, J2, J3, 0, -60, 0]])
+    spacing = 0.05
+    kept, _ = resample(model, path, spacing)
+    exact = [compute_all_distances(model, data, q) for q in kept]
+    d = np.array([e.distance_m for e in exact])
+    closest = exact[int(np.argmin(d))]
+    c = path_clearance(model, data, path, spacing=spacing, exact_minimum=False)
+    assert c.keeps(model.clearance) == (d.min() - spacing / 2 >= model.clearance)
+    assert c.collision_free == (d.min() - spacing / 2 > 0.0)
+    assert c.bound_m <= d.min() + 1e-6 and c.exact_checks < len(kept) / 4
+    if d.min() <= 0.0:
+        assert c.min_clearance_m <= 0.0 and c.pair == closest.pair
+    elif c.minimum_proven or not c.keeps(model.clearance):
+        assert c.pair == closest.pair and c.min_clearance_m == pytest.approx(d.min(), abs=1e-5)  # GJK tolerance
+    else:
+        assert c.min_clearance_m >= d.min() - 1e-6  # the exact distance at the sphere-closest sample
+        assert np.any(np.isclose(d, c.min_clearance_m, atol=1e-5))
+
+
+def test_the_exact_minimum_is_the_full_mesh_checks(pillar):
+    from armtwin.cell.collision import compute_all_distances, resample
+
+    model, data = pillar
+    path = np.radians([[-40, 5, -30, 0, -60, 0], [40, 5, -30, 0, -60, 0]])
+    kept, _ = resample(model, path, 0.05)
+    exact = [compute_all_distances(model, data, q) for q in kept]
+    k = int(np.argmin([e.distance_m for e in exact]))
+    c = path_clearance(model, data, path, spacing=0.05)
+    assert c.minimum_proven and c.pair == exact[k].pair
+    assert c.min_clearance_m == pytest.approx(exact[k].distance_m, abs=1e-5)
+
+
+def test_compiled_cos_sin_matches_libm():
+    import numba
+
+    from armtwin.cell.spheres import _cos_sin
+
+    @numba.njit
+    def both(q, c, s):
+        for i in range(q.shape[0]):
+            c[i], s[i] = _cos_sin(q[i])
+
+    q = np.concatenate([np.linspace(-20.0, 20.0, 200_001), np.arange(-16, 17) * np.pi / 4])
+    c, s = np.empty_like(q), np.empty_like(q)
+    both(q, c, s)
+    assert np.max(np.abs(c - np.cos(q))) < 1e-15 and np.max(np.abs(s - np.sin(q))) < 1e-15
+
+
+def test_advancement_refuses_what_the_samples_refuse(pillar):
+    from armtwin.cell.spheres import segment_clear_advancing
+
+    model, data = pillar
+    a, b = np.radians([-40, 20, -30, 0, -60, 0]), np.radians([40, 20, -30, 0, -60, 0])
+    assert not segment_clear_advancing(model.spheres, a, b, 0.02)  # it passes through the pillar
+    far = np.radians([-40, -20, -30, 0, -60, 0]), np.radians([-10, -20, -30, 0, -60, 0])
+    assert segment_clear_advancing(model.spheres, *far, 0.02)
+    J = far[0] + np.linspace(0, 1, 200)[:, None] * (far[1] - far[0])
+    assert min(compute_distances(model, data, row).distance_m for row in J[::20]) > 0.02

@@ -5,25 +5,37 @@ sampled trajectory.
 Spacing bound (no collision hides between samples). A point of a body on link b moves, for serial joint rates
 q̇, at |v| ≤ Σ_i |q̇_i|·ρ_i, where ρ_i (`SphereModel.reach`) bounds the distance of any body point beyond joint
 i from joint i's origin (sum of the joint offsets in between, plus the farthest sphere of the body). Along a
-straight joint-space segment from q_a to q_b no point moves farther than δ = Σ_i ρ_i |q_b,i − q_a,i|. If two
-neighbouring samples are at most δ apart in that sense, every point between them is within δ/2 of one of them,
-so the clearance anywhere between them is at least min(d_a, d_b) − δ/2 (for a pair of two moving bodies each
-moves that far: the self-pairs' bound is δ). Samples are placed so that δ ≤ `spacing`; the reported bound is
-then the smallest sampled clearance less `spacing` (self pairs) — never an overestimate. A sampled
-Trajectory is treated as the piecewise-linear joint motion between its samples (1 kHz in armtwin).
+straight joint-space segment from q_a to q_b no point moves farther than δ = Σ_i ρ_i |q_b,i − q_a,i|. The
+distance between two bodies does not change when both move together, so seen from the first one's link only
+the joints between the two move the other, and no pair's distance changes by more than δ (arm against cell
+and arm against itself alike). If two neighbouring samples are at most δ apart, every point between them is
+within δ/2 of one of them, so the clearance anywhere between them is at least min(d_a, d_b) − δ/2. Samples are
+placed so that δ ≤ `spacing`; the reported bound is then the smallest lower bound over the samples less
+`spacing`/2 — never an overestimate. A sampled Trajectory is treated as the piecewise-linear joint motion
+between its samples (1 kHz in armtwin).
 
-Exact minimum along samples: the sphere model's clearance is never above the exact one, and a sample δ away
-(along the path) from one whose exact clearance is d has at least d − 2δ (both bodies of a pair may move δ). The
-samples are confirmed with the meshes in order of rising lower bound, every bound raised by each confirmed
-sample, until the next bound is no smaller than the smallest exact distance found and the clearance asked for
-(branch and bound): that is the exact minimum over the samples, and the bound holds at all the others.
+Lower bounds along samples: the sphere model's clearance is never above the exact one, and a sample δ away
+(along the path) from one whose clearance is at least d has at least d − δ. Two ways to use them:
+
+- exact minimum (`path_clearance(..., exact_minimum=True)`): the samples are confirmed with the meshes in
+  order of rising lower bound, every bound raised by each confirmed sample, until the next bound is no smaller
+  than the smallest exact distance found and the clearance asked for (branch and bound): that is the exact
+  minimum over the samples, and the bound holds at all the others.
+- decision (`exact_minimum=False`): the spheres are measured only where the last measurement does not already
+  put a sample above the threshold (the clearance asked for + spacing/2); the meshes confirm the sample the
+  spheres put closest (its exact distance and pair are reported) and every sample the spheres cannot clear,
+  each searched exactly only on the pairs whose sphere bound is below the cap. The verdict (keeps the clearance
+  or not, collides or not) is as exact as the first way's; the reported distance is the exact one at the
+  sphere-closest sample, and `minimum_proven` says whether it is also proven the smallest over the samples.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import IntEnum
 
 import coal
+import numba
 import numpy as np
 import pinocchio as pin
 
@@ -43,6 +55,12 @@ REJECT_STRIDE = 16
 CHECK_CAP_M = 0.1
 #: How many samples the exact meshes confirm at most along one path.
 MAX_EXACT = 5000
+#: The decision screen searches the spheres this far (m) beyond its threshold: a sample that far clear lets the
+#: walk skip the samples within this δ-distance of it.
+SKIP_CAP_M = 0.25
+#: The meshes measure an undecided sample exactly up to this far (m) beyond the threshold, so that its
+#: neighbours are cleared by the Lipschitz bound rather than measured one by one.
+EXACT_CAP_M = 0.05
 
 
 class CellCollision(ArmtwinError):
@@ -72,9 +90,10 @@ class Clearance:
 class PathClearance:
     """Clearance along a path or trajectory: the exact minimum over the samples the meshes confirmed (the first
     overlap found, when the path collides), the sample it is at (index into the path's samples, and its time for
-    a trajectory), the bound that holds everywhere along the path (the smaller of that minimum and the sphere
-    clearance of every unconfirmed sample, less the spacing), how many samples were screened and how many the
-    meshes confirmed."""
+    a trajectory), the bound that holds everywhere along the path (the smallest lower bound over the samples,
+    less half the spacing), how many samples there are and how many the meshes confirmed, and whether the
+    minimum is proven the smallest over all samples (always for exact_minimum; in a decision it is the exact
+    distance at the sample the spheres put closest, and the others are only known to be above the bound)."""
 
     min_clearance_m: float
     pair: tuple[str, str]
@@ -84,6 +103,7 @@ class PathClearance:
     spacing_m: float
     samples: int
     exact_checks: int
+    minimum_proven: bool = True
 
     @property
     def collision_free(self) -> bool:
@@ -184,48 +204,125 @@ def spacing_between(model: CollisionModel, J: np.ndarray) -> np.ndarray:
     return dq @ model.spheres.reach
 
 
-def resample(model: CollisionModel, J: np.ndarray, spacing: float = SPACING_M) -> tuple[np.ndarray, np.ndarray]:
-    """Samples (M, 6) of the piecewise-linear joint path J with δ ≤ spacing between neighbours, and the index
-    of the input sample each one is or follows: dense input is thinned, steps longer than the spacing split."""
-    J = np.atleast_2d(np.asarray(J, float))
-    steps = spacing_between(model, J)
-    out, origin, travelled = [J[0]], [0], 0.0
-    for i, step in enumerate(steps):
+@numba.njit(cache=True)
+def _resample(J, steps, spacing, out, origin):
+    """resample's walk: the number of samples written to `out` and `origin`."""
+    out[0], origin[0] = J[0], 0
+    m, travelled = 1, 0.0
+    for i in range(steps.shape[0]):
+        step = steps[i]
         if step > spacing:
             if travelled > 0.0:
-                out.append(J[i])
-                origin.append(i)
+                out[m], origin[m] = J[i], i
+                m += 1
             n = int(np.ceil(step / spacing))
-            for m in range(1, n + 1):
-                out.append(J[i] + (m / n) * (J[i + 1] - J[i]))
-                origin.append(i + 1 if m == n else i)
+            for q in range(1, n + 1):
+                out[m] = J[i] + (q / n) * (J[i + 1] - J[i])
+                origin[m] = i + 1 if q == n else i
+                m += 1
             travelled = 0.0
         elif travelled + step > spacing:
-            out.append(J[i])
-            origin.append(i)
+            out[m], origin[m] = J[i], i
+            m += 1
             travelled = step
         else:
             travelled += step
-    if origin[-1] != len(J) - 1:
-        out.append(J[-1])
-        origin.append(len(J) - 1)
-    return np.array(out), np.array(origin)
+    if origin[m - 1] != J.shape[0] - 1:
+        out[m], origin[m] = J[J.shape[0] - 1], J.shape[0] - 1
+        m += 1
+    return m
+
+
+def resample(model: CollisionModel, J: np.ndarray, spacing: float = SPACING_M) -> tuple[np.ndarray, np.ndarray]:
+    """Samples (M, 6) of the piecewise-linear joint path J with δ ≤ spacing between neighbours, and the index
+    of the input sample each one is or follows: dense input is thinned, steps longer than the spacing split."""
+    J = np.ascontiguousarray(np.atleast_2d(np.asarray(J, float)))
+    steps = spacing_between(model, J)
+    size = len(J) + 1 + int(np.sum(np.ceil(steps[steps > spacing] / spacing)))
+    out, origin = np.empty((size, 6)), np.empty(size, dtype=np.int64)
+    m = _resample(J, steps, float(spacing), out, origin)
+    return out[:m], origin[:m]
+
+
+def clearance_below(model: CollisionModel, data: CollisionData, J, cap: float) -> Clearance:
+    """The exact smallest distance at pendant joints J where it is below `cap`, else `cap` itself (a lower
+    bound; pair ("", "")): coal measures only the pairs whose sphere clearance is below the cap, nearest first,
+    until the next one's sphere bound is no smaller than the best exact distance found (and the pairs the
+    spheres leave out, always)."""
+    from armtwin.cell.spheres import sphere_pair_clearance
+
+    bounds = sphere_pair_clearance(model.spheres, J, cap)
+    screened = set(int(k) for k in model.spheres.pair_id)
+    candidates = [(-np.inf, k) for k in range(len(model.pairs)) if k not in screened]
+    candidates += sorted((float(bounds[j]), int(model.spheres.pair_id[j])) for j in np.flatnonzero(bounds < cap))
+    best, best_k, best_result = float(cap), -1, None
+    if candidates:
+        update_placements(model, data, J)
+    for bound, k in candidates:
+        if bound >= best:
+            break
+        result = _distance(model, data, k)
+        if result.min_distance < best:
+            best, best_k, best_result = float(result.min_distance), k, result
+    if best_result is None:
+        return Clearance(float(cap), ("", ""), np.zeros(3), np.zeros(3))
+    if best <= 0.0:
+        best = min(best, _penetration(model, data, best_k))
+    return Clearance(best, model.pair_names(best_k), np.array(best_result.getNearestPoint1()),
+                     np.array(best_result.getNearestPoint2()))
+
+
+class Verdict(IntEnum):
+    """What the meshes say of one configuration against a clearance."""
+
+    CLEAR = 0
+    TOO_CLOSE = 1
+    COLLIDES = 2
+
+
+def classify(model: CollisionModel, data: CollisionData, J, clearance_m: float) -> np.ndarray:
+    """The Verdict (N,) of each configuration of J (N, 6) against `clearance_m`, exactly as the meshes give it:
+    the spheres clear most rows at once (their distance is never above the meshes'), and coal measures only
+    the rest, only on the pairs the spheres put closer than the clearance."""
+    J = np.atleast_2d(np.asarray(J, float))
+    d, _ = sphere_clearance(model.spheres, J, stop_below=clearance_m)
+    verdict = np.full(len(J), Verdict.CLEAR, dtype=np.int64)
+    unscreened = len(model.spheres.pair_id) < len(model.pairs)
+    for k in np.flatnonzero((d < clearance_m) | unscreened):
+        c = clearance_below(model, data, J[k], clearance_m)
+        if c.distance_m < clearance_m:
+            verdict[k] = Verdict.COLLIDES if c.collides else Verdict.TOO_CLOSE
+    return verdict
 
 
 def path_clearance(model: CollisionModel, data: CollisionData, J, spacing: float = SPACING_M,
-                   t: np.ndarray | None = None, max_exact: int = MAX_EXACT, required: float | None = None) -> PathClearance:
-    """Clearance along the piecewise-linear joint path J (N, 6) (a Trajectory's samples; `t` its times):
-    screened at every sample of the spacing bound with the spheres, the closest confirmed on the meshes, and
-    every sample the spheres put closer than `required` + spacing (default: the cell's clearance) as well, so
-    that the bound can show the clearance is kept. The spheres are searched no farther than `required` +
-    spacing + CHECK_CAP_M while the closest sample's exact distance lies within that (no sample beyond it
-    then needs the meshes); else everywhere."""
+                   t: np.ndarray | None = None, max_exact: int = MAX_EXACT, required: float | None = None,
+                   exact_minimum: bool = True) -> PathClearance:
+    """Clearance along the piecewise-linear joint path J (N, 6) (a Trajectory's samples; `t` its times), at
+    samples with the spacing bound, against `required` (default: the cell's clearance). With `exact_minimum`
+    the exact minimum over the samples (module docstring); else the decision: every sample cleared by the
+    spheres or the meshes above `required` + spacing/2, or the closest of those that are not measured."""
     required = model.clearance if required is None else required
     J = np.atleast_2d(np.asarray(J, float))
     kept, origin = resample(model, J, spacing)
+    cum = np.concatenate([[0.0], np.cumsum(spacing_between(model, kept))])
+    if exact_minimum:
+        best, best_k, pair, lower, confirmed, checks = _exact_minimum(model, data, kept, cum, spacing, required,
+                                                                      max_exact)
+    else:
+        best, best_k, pair, lower, confirmed, checks = _decision(model, data, kept, cum, spacing, required, max_exact)
+    index = int(origin[best_k])
+    proven = bool(np.all(lower[~confirmed] >= best))
+    return PathClearance(float(best), pair, index, None if t is None else float(t[index]),
+                         float(np.min(lower)) - 0.5 * spacing, spacing, len(kept), checks, proven)
+
+
+def _exact_minimum(model, data, kept, cum, spacing, required, max_exact):
+    """Branch and bound over the samples (module docstring). The spheres are searched no farther than
+    `required` + spacing + CHECK_CAP_M while the closest sample's exact distance lies within that (no sample
+    beyond it then needs the meshes); else everywhere."""
     cap = required + spacing + CHECK_CAP_M
     d_approx, _ = sphere_clearance_capped(model.spheres, kept, cap)
-    cum = np.concatenate([[0.0], np.cumsum(spacing_between(model, kept))])
     best_k = int(np.argmin(d_approx))
     first = compute_distances(model, data, kept[best_k])
     if first.distance_m > cap or d_approx[best_k] >= cap:
@@ -234,10 +331,10 @@ def path_clearance(model: CollisionModel, data: CollisionData, J, spacing: float
     confirmed = np.zeros(len(kept), dtype=bool)
     best, checks, pair = first.distance_m, 1, first.pair
     confirmed[best_k], lower[best_k] = True, first.distance_m
-    np.maximum(lower, first.distance_m - 2.0 * np.abs(cum - cum[best_k]), out=lower)
+    np.maximum(lower, first.distance_m - np.abs(cum - cum[best_k]), out=lower)
     while checks < max_exact and best > 0.0:
         k = int(np.argmin(np.where(confirmed, np.inf, lower)))
-        if confirmed[k] or (lower[k] >= best and lower[k] >= required + spacing):
+        if confirmed[k] or (lower[k] >= best and lower[k] >= required + 0.5 * spacing):
             break
         c = compute_distances(model, data, kept[k])
         checks += 1
@@ -245,11 +342,43 @@ def path_clearance(model: CollisionModel, data: CollisionData, J, spacing: float
         lower[k] = c.distance_m
         if c.distance_m < best:
             best, best_k, pair = c.distance_m, k, c.pair
-        np.maximum(lower, c.distance_m - 2.0 * np.abs(cum - cum[k]), out=lower)
-    index = int(origin[best_k])
-    bound = float(np.min(lower)) - spacing
-    return PathClearance(float(best), pair, index, None if t is None else float(t[index]), float(bound),
-                         spacing, len(kept), checks)
+        np.maximum(lower, c.distance_m - np.abs(cum - cum[k]), out=lower)
+    return best, best_k, pair, lower, confirmed, checks
+
+
+def _decision(model, data, kept, cum, spacing, required, max_exact):
+    """The decision (module docstring): the spheres along the samples with skips (spheres.screen_path), then
+    at the skipped samples whose bound is below the nearest measured one (so the sphere-closest sample of all
+    is found), that sample confirmed on the meshes, then every sample still below the threshold in
+    order of rising bound, each measured exactly up to the threshold + EXACT_CAP_M (clearance_below) and its
+    neighbours raised by the Lipschitz bound, until none is below it or one collides."""
+    from armtwin.cell.spheres import screen_path
+
+    threshold = required + 0.5 * spacing
+    lower, _, measured = screen_path(model.spheres, kept, cum, threshold, threshold + SKIP_CAP_M)
+    nearest = float(np.min(np.where(measured, lower, np.inf)))
+    maybe = np.flatnonzero(~measured & (lower < nearest))
+    if len(maybe):
+        lower[maybe] = np.maximum(lower[maybe], sphere_clearance_capped(model.spheres, kept[maybe], nearest)[0])
+        measured[maybe] = True
+    best_k = int(np.argmin(np.where(measured, lower, np.inf)))
+    first = compute_distances(model, data, kept[best_k])
+    confirmed = np.zeros(len(kept), dtype=bool)
+    best, checks, pair = first.distance_m, 1, first.pair
+    confirmed[best_k], lower[best_k] = True, first.distance_m
+    np.maximum(lower, first.distance_m - np.abs(cum - cum[best_k]), out=lower)
+    while checks < max_exact and best > 0.0:
+        k = int(np.argmin(np.where(confirmed, np.inf, lower)))
+        if confirmed[k] or lower[k] >= threshold:
+            break
+        c = clearance_below(model, data, kept[k], threshold + EXACT_CAP_M)
+        checks += 1
+        confirmed[k] = True
+        lower[k] = c.distance_m
+        if c.distance_m < best:
+            best, best_k, pair = c.distance_m, k, c.pair
+        np.maximum(lower, c.distance_m - np.abs(cum - cum[k]), out=lower)
+    return best, best_k, pair, lower, confirmed, checks
 
 
 def segment_clear(model: CollisionModel, J_a: np.ndarray, J_b: np.ndarray, margin: float,

@@ -1,6 +1,7 @@
 """Collision-free and still time-optimal: the transfer's path is timed (TOPP-RA with the torque and charge
-limits), checked along its samples with the spacing bound, and, when it collides or passes closer than the
-cell's clearance, its free part (between the end of the straight retreat and the start of the straight
+limits), checked along its samples with the spacing bound (collision.path_clearance's decision: the spheres
+clear what they can, the meshes confirm the rest and the sphere-closest sample), and, when it collides or
+passes closer than the cell's clearance, its free part (between the end of the straight retreat and the start of the straight
 approach) is planned anew on the compiled checker (cell/planner.py), timed again and checked again on the
 meshes. The straight parts stay the program's own: they are where the charge is picked and placed."""
 
@@ -36,9 +37,12 @@ class FreeMotion:
         return self.path is not None
 
     def summary(self, clearance_m: float) -> dict:
-        """The JSON fields `plan transfer` adds."""
+        """The JSON fields `plan transfer` adds: `min_clearance_mm` is exact on the meshes at the sample the
+        spheres put closest, `min_clearance_proven` whether it is also proven the smallest over the samples,
+        `clearance_bound_mm` what holds everywhere along the motion."""
         c = self.clearance
         return {"collision_free": bool(c.collision_free), "min_clearance_mm": c.min_clearance_m * 1000.0,
+                "min_clearance_proven": bool(c.minimum_proven),
                 "clearance_pair": list(c.pair), "clearance_bound_mm": c.bound_m * 1000.0,
                 "clearance_required_mm": clearance_m * 1000.0, "clearance_ok": bool(c.keeps(clearance_m)),
                 "replanned": self.replanned,
@@ -59,7 +63,7 @@ def collision_free_motion(world: CollisionModel, waypoints: np.ndarray, span: tu
     planned path in place of waypoints[span[0]:span[1] + 1]. Raises CellCollision when no plan keeps it."""
     data = world.create_data()
     trajectory = timing(waypoints)
-    clearance = path_clearance(world, data, trajectory.J, t=trajectory.t)
+    clearance = path_clearance(world, data, trajectory.J, t=trajectory.t, exact_minimum=False)
     if clearance.keeps(world.clearance):
         return FreeMotion(trajectory, waypoints, clearance, None)
     settings = settings or PlannerSettings(margin_m=world.clearance)
@@ -68,7 +72,7 @@ def collision_free_motion(world: CollisionModel, waypoints: np.ndarray, span: tu
         path = rrt_connect(world, waypoints[a], waypoints[b], settings)
         planned = np.vstack([waypoints[:a], path.J, waypoints[b + 1:]])
         trajectory = timing(planned)
-        clearance = path_clearance(world, data, trajectory.J, t=trajectory.t)
+        clearance = path_clearance(world, data, trajectory.J, t=trajectory.t, exact_minimum=False)
         if clearance.keeps(world.clearance):
             return FreeMotion(trajectory, planned, clearance, path)
         settings = replace(settings, waypoint_m=0.5 * settings.waypoint_m, seed=settings.seed + 1)

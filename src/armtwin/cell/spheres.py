@@ -748,3 +748,41 @@ def shortcut_path(model: SphereModel, path, picks, margin: float, patience: int)
     `margin` on the spheres."""
     return _shortcut(np.ascontiguousarray(path, dtype=float), np.ascontiguousarray(picks, dtype=float),
                      int(patience), model.reach, model.pair_reach, float(margin), MAX_ADVANCE_STEPS, *model.args())
+
+
+@numba.njit(cache=True)
+def _screen_path(J, cum, threshold, cap, origins, axes, world_height, node, child, root, body_link, obstacle_kind,
+                 T_obstacle_world, obstacle_size, pairs, lower, pair, measured):
+    """Lower bounds of the sphere clearance at every sample of a path (J (N, 6), cum (N,) its δ-length): a
+    sample is measured (searched no farther than `cap`), and the samples after it that lie within d − threshold
+    of it are given d − (their δ-distance) ≥ threshold unmeasured (no pair's distance changes faster than δ)."""
+    T, M = np.empty((7, 12)), np.empty(12)
+    stack = np.empty(2 * STACK, dtype=np.int64)
+    none = np.empty(0)
+    n = J.shape[0]
+    k = 0
+    while k < n:
+        d, pair[k] = _clearance_one(J[k], origins, axes, world_height, node, child, root, body_link, obstacle_kind,
+                                    T_obstacle_world, obstacle_size, pairs, cap, False, T, M, stack, none)
+        lower[k], measured[k] = d, True
+        j = k + 1
+        while j < n and cum[j] - cum[k] <= d - threshold:
+            lower[j], pair[j], measured[j] = d - (cum[j] - cum[k]), -1, False
+            j += 1
+        k = j
+
+
+def screen_path(model: SphereModel, J, cum, threshold: float, cap: float
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(lower bound (N,) of the clearance at each sample, its pair (N,) in the CollisionModel's pairs (−1 where
+    not measured or nothing is below `cap`), measured (N,) bool) along the samples J (N, 6) of a path whose
+    δ-length at each sample is `cum`: every bound below `threshold` is the spheres' own, every other at least
+    `threshold`."""
+    J = np.ascontiguousarray(np.atleast_2d(np.asarray(J, dtype=float)))
+    lower, pair, measured = np.empty(len(J)), np.full(len(J), -1, dtype=np.int64), np.zeros(len(J), dtype=bool)
+    if len(model.pairs) == 0:
+        lower[:] = np.inf
+        return lower, pair, measured
+    _screen_path(J, np.ascontiguousarray(cum, dtype=float), float(threshold), float(cap), *model.args(), lower, pair,
+                 measured)
+    return lower, np.where(pair >= 0, model.pair_id[np.maximum(pair, 0)], -1), measured

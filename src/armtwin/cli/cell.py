@@ -47,7 +47,8 @@ def clearance_line(summary: dict) -> str:
     verdict = "collision-free" if summary["collision_free"] else "COLLIDES"
     kept = "keeps" if summary["clearance_ok"] else "does NOT keep"
     how = ", planned around the cell" if summary["replanned"] else ""
-    return (f"{verdict}{how}: closest {summary['min_clearance_mm']:.1f} mm ({' and '.join(summary['clearance_pair'])}), "
+    closest = "closest" if summary.get("min_clearance_proven", True) else "sphere-closest sample"
+    return (f"{verdict}{how}: {closest} {summary['min_clearance_mm']:.1f} mm ({' and '.join(summary['clearance_pair'])}), "
             f"at least {summary['clearance_bound_mm']:.1f} mm between samples; {kept} the cell's "
             f"{summary['clearance_required_mm']:.0f} mm")
 
