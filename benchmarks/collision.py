@@ -1,7 +1,8 @@
 """Collision checks and clearances on FANUC's meshes (benchmarks/cell_problem.py), against pinocchio in the same
 run: computeCollisions (stop at the first hit) and computeDistances on the raw meshes, per configuration, in a
 Python loop (how a caller uses them), against armtwin's compiled sphere screen in batch and armtwin's exact
-distances (the same minimum, pruned pair by pair with the sphere bounds).
+distances (the same minimum, pruned pair by pair with the sphere bounds). The screen is timed on all cores
+(numba prange) and on one.
 
 Targets (issue 10): robot-vs-cell checks with the approximate model >= 1,000,000 configurations/s in batch and
 >= 14x pinocchio on the meshes; clearances >= 100x faster than computeDistances on the raw meshes.
@@ -51,6 +52,9 @@ def main() -> None:
         pin_distance = per_config(lambda q: pin.computeDistances(world.pin_model, data.data, world.geom, data.gdata, q),
                                   Q[: max(10, args.n // 4)])
         screen = best_time(lambda: sphere_clearance(world.spheres, big, stop_below=world.clearance), args.repeats) / len(big)
+        sphere_clearance(world.spheres, big[:1000], stop_below=world.clearance, parallel=False)
+        one_core = best_time(lambda: sphere_clearance(world.spheres, big, stop_below=world.clearance, parallel=False),
+                             args.repeats) / len(big)
         clearance = best_time(lambda: sphere_clearance(world.spheres, big), args.repeats) / len(big)
         exact = per_config(lambda row: compute_distances(world, data, row), J[: max(10, args.n // 4)])
         result.update({
@@ -58,6 +62,8 @@ def main() -> None:
             f"{label}_pinocchio_computeCollisions_us": pin_collide * 1e6,
             f"{label}_armtwin_sphere_screen_us": screen * 1e6,
             f"{label}_armtwin_sphere_screen_configs_per_s": 1.0 / screen,
+            f"{label}_armtwin_sphere_screen_configs_per_s_one_core": 1.0 / one_core,
+            f"{label}_screen_speedup_vs_computeCollisions_one_core": pin_collide / one_core,
             f"{label}_screen_speedup_vs_computeCollisions": pin_collide / screen,
             f"{label}_pinocchio_computeDistances_us": pin_distance * 1e6,
             f"{label}_armtwin_sphere_clearance_us": clearance * 1e6,

@@ -1,7 +1,9 @@
 """Collision-free planning around a pillar (benchmarks/cell_problem.py): armtwin's RRT-Connect with shortcuts
 on its compiled sphere checker against OMPL's RRT-Connect plus its path simplification, with a validity checker
 on pinocchio's computeCollisions on FANUC's meshes, in the same run; and armtwin's whole transfer: the path,
-its time-optimal timing (TOPP-RA, torque and charge-acceleration limits) and the exact check along it.
+its time-optimal timing (TOPP-RA, torque and charge-acceleration limits) and the check along it (the decision:
+spheres where they clear, meshes where they cannot), each part timed, with the exact-minimum check of the
+same motions as the baseline of the check.
 
 Targets (issue 10): a collision-free, shortcut path faster than OMPL's RRT-Connect plus simplification on the
 same problem; the whole transfer within 10 ms.
@@ -35,16 +37,25 @@ def armtwin_plan(world, start, goal, seed):
 
 
 def armtwin_transfer(world, dyn, start, goal, seed):
-    """Path, timing, exact check: the time of the whole and of each part (s)."""
+    """Path, timing, check (the decision the free transfer uses: collision.path_clearance with
+    exact_minimum=False): the time of the whole and of each part (s), the timed motion and the check."""
     data = world.create_data()
     t0 = time.perf_counter()
     path = rrt_connect(world, start, goal, PlannerSettings(margin_m=CLEARANCE_M, seed=seed))
     t1 = time.perf_counter()
     traj = time_optimal(dyn, path.J, Limits(payload_accel=5.0))
     t2 = time.perf_counter()
-    check = path_clearance(world, data, traj.J, t=traj.t)
+    check = path_clearance(world, data, traj.J, t=traj.t, exact_minimum=False)
     t3 = time.perf_counter()
-    return t3 - t0, t1 - t0, t2 - t1, t3 - t2, traj.duration, check
+    return t3 - t0, t1 - t0, t2 - t1, t3 - t2, traj, check
+
+
+def exact_minimum_check(world, traj):
+    """The same motion's check with the exact minimum over the samples (the previous check): time (s), result."""
+    data = world.create_data()
+    t0 = time.perf_counter()
+    check = path_clearance(world, data, traj.J, t=traj.t)
+    return time.perf_counter() - t0, check
 
 
 def ompl_plan(world, start, goal, seed):
@@ -97,7 +108,9 @@ def main() -> None:
     dyn = build_dynamics(robot, tool, Payload.at_tcp(5.0, tool))
     armtwin_plan(world, start, goal, 0)  # compile
     plans = [armtwin_plan(world, start, goal, seed) for seed in range(args.seeds)]
+    armtwin_transfer(world, dyn, start, goal, 0)  # compile the check and the timing
     transfers = [armtwin_transfer(world, dyn, start, goal, seed) for seed in range(args.seeds)]
+    exact = [exact_minimum_check(world, t[4]) for t in transfers]
     result = {
         "armtwin_plan_ms": float(np.median([p[0] for p in plans])) * 1e3,
         "armtwin_direct": bool(plans[0][1].direct),
@@ -106,8 +119,18 @@ def main() -> None:
         "armtwin_transfer_path_ms": float(np.median([t[1] for t in transfers])) * 1e3,
         "armtwin_transfer_timing_ms": float(np.median([t[2] for t in transfers])) * 1e3,
         "armtwin_transfer_check_ms": float(np.median([t[3] for t in transfers])) * 1e3,
-        "armtwin_transfer_duration_s": float(np.median([t[4] for t in transfers])),
+        "armtwin_transfer_path_and_check_ms": float(np.median([t[1] + t[3] for t in transfers])) * 1e3,
+        "armtwin_transfer_duration_s": float(np.median([t[4].duration for t in transfers])),
         "armtwin_transfer_min_clearance_mm": float(min(t[5].min_clearance_m for t in transfers)) * 1e3,
+        "armtwin_transfer_min_clearance_proven": all(t[5].minimum_proven for t in transfers),
+        "armtwin_transfer_bound_mm": float(min(t[5].bound_m for t in transfers)) * 1e3,
+        "armtwin_transfer_check_exact_samples": int(np.median([t[5].exact_checks for t in transfers])),
+        "armtwin_transfer_keeps_clearance": all(t[5].keeps(CLEARANCE_M) for t in transfers),
+        "exact_minimum_check_ms": float(np.median([e[0] for e in exact])) * 1e3,
+        "exact_minimum_check_exact_samples": int(np.median([e[1].exact_checks for e in exact])),
+        "exact_minimum_min_clearance_mm": float(min(e[1].min_clearance_m for e in exact)) * 1e3,
+        "exact_minimum_keeps_clearance": all(e[1].keeps(CLEARANCE_M) for e in exact),
+        "check_speedup_vs_exact_minimum": float(np.median([e[0] for e in exact]) / np.median([t[3] for t in transfers])),
     }
     try:
         import ompl  # noqa: F401
