@@ -98,7 +98,7 @@ def toppra_alone(robot, waypoints):
 def topp_series(robot, repeats: int) -> dict:
     """Seconds per TOPP-RA solve, ours (torque and charge limits) and toppra alone, against the waypoints."""
     tool = robot.tool("gripper")
-    dyn = build_dynamics(robot, tool, Payload(5.0, tool.T_flange_tcp[:3, 3]))
+    dyn = build_dynamics(robot, tool, Payload(5.0, tool.T_faceplate_tcp[:3, 3]))
     limits = Limits(payload_accel=5.0)
     sizes = [2, 5, 10, 20, 50, 100]
     series = {"waypoints": sizes, "topp": [], "toppra_alone": [], "grid_points": []}

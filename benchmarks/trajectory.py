@@ -83,7 +83,7 @@ def main() -> int:
     args = parser.parse_args()
     robot = load_robot()
     tool = robot.tool("gripper")
-    dyn = build_dynamics(robot, tool, Payload(5.0, tool.T_flange_tcp[:3, 3]))
+    dyn = build_dynamics(robot, tool, Payload(5.0, tool.T_faceplate_tcp[:3, 3]))
     rng = np.random.default_rng(0)
     waypoints = np.array([robot.poses["qn"] + rng.uniform(-0.25, 0.25, 6) * i / 8 for i in range(9)])
     limits = Limits(payload_accel=5.0)

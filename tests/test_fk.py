@@ -166,7 +166,7 @@ def test_mount_and_tools_compose_in_order(ic, rng):
     tool = Tool("probe", transform(rot_y(0.2), [0.01, 0.02, 0.3]))
     T_tool = transform(rot_x(-0.4), [0.0, 0.05, 0.1])
     J = random_joints(ic, 500, rng)
-    expected = T_mount @ faceplate(ic, J) @ tool.T_flange_tcp @ T_tool
+    expected = T_mount @ faceplate(ic, J) @ tool.T_faceplate_tcp @ T_tool
     assert np.abs(fk(mounted, J, tool, T_tool) - expected).max() < 1e-12
     assert np.abs(fk(mounted, J[7], tool, T_tool) - expected[7]).max() < 1e-12
     assert np.abs(fk(mounted, J) - T_mount @ faceplate(ic, J)).max() < 1e-12

@@ -43,7 +43,7 @@ def test_ib_inertials_are_the_ics_moved_with_the_longer_wrist(ib, ic):
 def test_frozen_models_hold_read_only_arrays(ic):
     gripper = ic.tool("gripper")
     for array in (ic.limits.lower, ic.limits.speed, ic.drives.torque_limit, ic.poses["qn"], ic.T_mount,
-                  gripper.T_flange_tcp, gripper.com, ic.inertials[1].inertia, ic.limits.coupled[0].coefficients):
+                  gripper.T_faceplate_tcp, gripper.com, ic.inertials[1].inertia, ic.limits.coupled[0].coefficients):
         with pytest.raises(ValueError, match="read-only"):
             array[0] = 1.0
 
@@ -69,7 +69,7 @@ def test_j2_j3_interference_is_data(ic):
 
 def test_gripper_tool(ic):
     tool = ic.tool("gripper")
-    assert tool.T_flange_tcp[2, 3] == pytest.approx(0.658)
+    assert tool.T_faceplate_tcp[2, 3] == pytest.approx(0.658)
     assert tool.mass == 25.0 and tool.com[2] == pytest.approx(0.329)
     with pytest.raises(KeyError, match="no tool 'laser'"):
         ic.tool("laser")

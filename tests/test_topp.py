@@ -27,14 +27,14 @@ def gripper(ic):
 
 @pytest.fixture(scope="module")
 def dyn(ic, gripper):
-    return build_dynamics(ic, gripper, Payload(5.0, gripper.T_flange_tcp[:3, 3]))
+    return build_dynamics(ic, gripper, Payload(5.0, gripper.T_faceplate_tcp[:3, 3]))
 
 
 @pytest.fixture(scope="module")
 def heavy(ic, gripper):
     """150 kg on weak drives: the torque limit binds."""
     weak = replace(ic.drives, torque_limit=np.array([2500.0, 7000.0, 5000.0, 800.0, 800.0, 500.0]))
-    return build_dynamics(ic, gripper, Payload(150.0, gripper.T_flange_tcp[:3, 3]), drives=weak)
+    return build_dynamics(ic, gripper, Payload(150.0, gripper.T_faceplate_tcp[:3, 3]), drives=weak)
 
 
 def _nine(ic, seed=0):
@@ -105,7 +105,7 @@ def test_random_problems_agree_with_toppra(ic, gripper):
     feasible = 0
     for _ in range(24):
         drives = replace(ic.drives, torque_limit=ic.drives.torque_limit * rng.uniform(0.3, 1.0))
-        model = build_dynamics(ic, gripper, Payload(float(rng.choice([0.0, 50.0, 150.0])), gripper.T_flange_tcp[:3, 3]),
+        model = build_dynamics(ic, gripper, Payload(float(rng.choice([0.0, 50.0, 150.0])), gripper.T_faceplate_tcp[:3, 3]),
                                drives=drives)
         step = rng.uniform(0.02, 0.5)
         waypoints = ic.poses["qn"] + np.cumsum(rng.uniform(-step, step, (int(rng.choice([2, 5, 20, 60])), 6)), axis=0)
@@ -197,7 +197,7 @@ def test_a_straight_wrist_move_is_the_textbook_trapezoid(ic):
 def test_a_path_the_motors_cannot_hold_is_infeasible_for_both_solvers(ic, gripper):
     bound = ic.drives.coulomb + ic.drives.viscous * ic.limits.speed + 1.0  # 1 N·m left after friction
     weak = replace(ic.drives, torque_limit=np.where(np.arange(6) == 1, bound, ic.drives.torque_limit))
-    dyn = build_dynamics(ic, gripper, Payload(5.0, gripper.T_flange_tcp[:3, 3]), drives=weak)
+    dyn = build_dynamics(ic, gripper, Payload(5.0, gripper.T_faceplate_tcp[:3, 3]), drives=weak)
     waypoints = _nine(ic)
     with pytest.raises(Infeasible, match=r"no motion along this path meets the limits \(TOPP-RA found the path "
                                          r"infeasible at \d+\.\d % of the path\)"):

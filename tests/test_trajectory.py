@@ -41,7 +41,7 @@ def gripper(ic):
 
 @pytest.fixture(scope="module")
 def dyn(ic, gripper):
-    return build_dynamics(ic, gripper, Payload(5.0, gripper.T_flange_tcp[:3, 3]))
+    return build_dynamics(ic, gripper, Payload(5.0, gripper.T_faceplate_tcp[:3, 3]))
 
 
 def _joints(ic, gripper, *xyzwpr):
@@ -164,7 +164,7 @@ def test_time_optimal_rides_the_limits_without_passing_them(ic, dyn):
 
 def test_time_optimal_respects_torque_limits(ic, gripper, rng):
     weak = replace(ic.drives, torque_limit=np.array([2500.0, 7000.0, 5000.0, 800.0, 800.0, 500.0]))
-    heavy = build_dynamics(ic, gripper, Payload(150.0, gripper.T_flange_tcp[:3, 3]), drives=weak)
+    heavy = build_dynamics(ic, gripper, Payload(150.0, gripper.T_faceplate_tcp[:3, 3]), drives=weak)
     waypoints = np.array([ic.poses["qn"], ic.poses["qn"] + [1.0, 0.4, -0.3, 0.5, 0.5, 0.5]])
     traj = time_optimal(heavy, waypoints)
     assert feasibility(heavy, traj)["peak_torque_ratio"] <= 1.0 + 1e-3  # friction included
@@ -211,7 +211,7 @@ def test_a_planned_transfer_feeds_the_simulator(ic):
 
     plan = plan_hot_transfer(load_cell())
     robot_tool = ic.tool("gripper")
-    plant = build_dynamics(ic, robot_tool, Payload(5.0, robot_tool.T_flange_tcp[:3, 3]))
+    plant = build_dynamics(ic, robot_tool, Payload(5.0, robot_tool.T_faceplate_tcp[:3, 3]))
     traj = plan.optimal
     reference = joint_reference(ic, robot_tool, traj.t, traj.J, traj.J_dot, traj.J_ddot)
     m = metrics(simulate(plant, ComputedTorque(plant, second_order_gains(12.0)), reference))

@@ -109,7 +109,7 @@ def arm_bodies(robot: RobotModel, tool: Tool | None, geometry: CellGeometry, cha
     for piece in geometry.tool:
         bodies.append((Body(f"tool:{piece.name}", piece.shape, T_j6_faceplate @ piece.T_frame_body), 6))
     if charge and geometry.charge is not None:
-        T_tcp = np.eye(4) if tool is None else tool.T_flange_tcp
+        T_tcp = np.eye(4) if tool is None else tool.T_faceplate_tcp
         bodies.append((Body("charge", geometry.charge.shape, T_j6_faceplate @ T_tcp @ geometry.charge.T_frame_body), 6))
     return bodies
 

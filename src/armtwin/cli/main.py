@@ -195,7 +195,7 @@ def robot_show(robot: Optional[str] = typer.Argument(None, help="built-in robot 
     for table in _poses_tables(model):
         out.print(table)
     for name, t in model.tools.items():
-        xyzwpr = ", ".join(f"{v:g}" for v in np.round(pose_to_xyzwpr(t.T_flange_tcp), 3) + 0.0)
+        xyzwpr = ", ".join(f"{v:g}" for v in np.round(pose_to_xyzwpr(t.T_faceplate_tcp), 3) + 0.0)
         com = ", ".join(f"{v + 0.0:g}" for v in np.round(m_to_mm(t.com), 1))
         out.print(f"tool '{name}': UT ({xyzwpr}) mm/deg, {t.mass:g} kg, CoM ({com}) mm"
                   f" - {t.description}", highlight=False)

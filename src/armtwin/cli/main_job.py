@@ -57,7 +57,7 @@ def _setup_section(result, command: str) -> str:
     rows = [
         ["robot", f"{robot.title} ({cell.robot})"],
         ["cell", f"{cell.title} ({cell.source})"],
-        ["tool", f"{tool.name}: {tool.mass:g} kg, TCP {tool.T_flange_tcp[2, 3] * 1000:.0f} mm from the faceplate"],
+        ["tool", f"{tool.name}: {tool.mass:g} kg, TCP {tool.T_faceplate_tcp[2, 3] * 1000:.0f} mm from the faceplate"],
         ["charge", f"{cell.charge_kg:g} kg ({result.line.blobs_per_charge if result.line else '?'} blobs of 300 g), "
                    f"acceleration limit {cell.charge_accel_limit:g} m/s²"
                    + (f", {th.length_m * 1000:.0f} × {th.width_m * 1000:.0f} × {th.height_m * 1000:.0f} mm at "

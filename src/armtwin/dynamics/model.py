@@ -49,7 +49,7 @@ class Payload:
     @classmethod
     def at_tcp(cls, mass: float, tool: Tool | None) -> "Payload":
         """A point mass held at the tool's TCP (the faceplate without a tool): how the charge is carried."""
-        return cls(mass, tool.T_flange_tcp[:3, 3] if tool is not None else np.zeros(3))
+        return cls(mass, tool.T_faceplate_tcp[:3, 3] if tool is not None else np.zeros(3))
 
     @classmethod
     def of_tool(cls, tool: Tool | None) -> "Payload":
@@ -154,7 +154,7 @@ def build_dynamics(robot: RobotModel, tool: Tool | None = None, payload: Payload
     model.armature = np.asarray(drives.armature, dtype=float).copy()
     faceplate = faceplate_placement(robot)
     faceplate_frame = model.addFrame(pin.Frame("faceplate", parent, 0, faceplate, pin.FrameType.OP_FRAME))
-    T_tcp = np.eye(4) if tool is None else tool.T_flange_tcp
+    T_tcp = np.eye(4) if tool is None else tool.T_faceplate_tcp
     tcp_frame = model.addFrame(pin.Frame("tcp", parent, faceplate_frame, faceplate * pin.SE3(T_tcp[:3, :3], T_tcp[:3, 3]),
                                          pin.FrameType.OP_FRAME))
     dyn = DynamicsModel(robot=robot, pin=model, drives=drives, tool=tool, payload=Payload(0.0),

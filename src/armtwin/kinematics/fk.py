@@ -87,7 +87,7 @@ def fk(model: RobotModel, J, tool: Tool | None = None, T_tool: np.ndarray | None
 
 def tool_transform(tool: Tool | None, T_tool) -> np.ndarray:
     """The TCP in the faceplate frame: tool · T_tool, either of them absent."""
-    T = np.eye(4) if tool is None else tool.T_flange_tcp
+    T = np.eye(4) if tool is None else tool.T_faceplate_tcp
     if T_tool is not None:
         T_tool = np.asarray(T_tool, dtype=float)
         if T_tool.shape != (4, 4) or not np.isfinite(T_tool).all():

@@ -114,7 +114,7 @@ def faceplate_target(model: RobotModel, T, tool: Tool | None = None, T_tool=None
     if model.mounted:
         T = inverse(model.T_mount) @ T
     if tool is not None:
-        T = T @ inverse(tool.T_flange_tcp)
+        T = T @ inverse(tool.T_faceplate_tcp)
     if T_tool is not None:
         T = T @ inverse(np.asarray(T_tool, dtype=float))
     return T

@@ -26,7 +26,7 @@ def jacobian(model: RobotModel, J, tool: Tool | None = None, frame: str = "world
         raise InputError(f"frame must be 'world' or 'tool', got {frame!r}")
     Jb, single = as_joint_batch(J)
     frames = link_frames(model, Jb)
-    T_tcp = frames[:, -1] if tool is None else frames[:, -1] @ tool.T_flange_tcp
+    T_tcp = frames[:, -1] if tool is None else frames[:, -1] @ tool.T_faceplate_tcp
     joint_frames = frames[:, 1:7]
     axes = np.einsum("nkij,kj->nki", joint_frames[..., :3, :3], JOINT_AXES)
     lever = T_tcp[:, None, :3, 3] - joint_frames[..., :3, 3]

@@ -242,7 +242,7 @@ def _tool(f: Fields, name: str, table) -> Tool:
     inertia = f.vector(table, f"{where}.inertia_kgm2", 6) if "inertia_kgm2" in table else np.zeros(6)
     return Tool(
         name=name,
-        T_flange_tcp=xyzwpr_to_pose(f.vector(table, f"{where}.xyzwpr", 6)),
+        T_faceplate_tcp=xyzwpr_to_pose(f.vector(table, f"{where}.xyzwpr", 6)),
         mass=f.number(table, f"{where}.mass_kg", nonnegative=True) if "mass_kg" in table else 0.0,
         com=mm_to_m(f.vector(table, f"{where}.com_mm", 3)) if "com_mm" in table else np.zeros(3),
         inertia=_inertia_matrix(f, f"{where}.inertia_kgm2", inertia),

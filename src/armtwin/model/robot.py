@@ -111,14 +111,14 @@ class Tool:
     """A tool (UT): TCP frame in the faceplate frame, and its mass properties (SI)."""
 
     name: str
-    T_flange_tcp: np.ndarray
+    T_faceplate_tcp: np.ndarray
     mass: float = 0.0
     com: np.ndarray = field(default_factory=lambda: np.zeros(3))
     inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
     description: str = ""
 
     def __post_init__(self):
-        freeze_arrays(self, "T_flange_tcp", "com", "inertia")
+        freeze_arrays(self, "T_faceplate_tcp", "com", "inertia")
 
 
 @dataclass(frozen=True)

@@ -55,7 +55,7 @@ def to_urdf(model: RobotModel, tool: Tool | None = None) -> str:
     out.append(_fixed("flange", "J6_link", flange_offset(g), np.eye(3)))
     out.append(_fixed("faceplate", "flange", np.zeros(3), R_FLANGE_FACEPLATE))
     if tool is not None:
-        out.append(_fixed("tcp", "faceplate", tool.T_flange_tcp[:3, 3], tool.T_flange_tcp[:3, :3]))
+        out.append(_fixed("tcp", "faceplate", tool.T_faceplate_tcp[:3, 3], tool.T_faceplate_tcp[:3, :3]))
     out.append("</robot>\n")
     return "\n".join(out)
 

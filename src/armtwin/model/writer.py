@@ -63,7 +63,7 @@ def robot_to_toml(robot: RobotModel, comment: str = "") -> str:
         lines += ["", f"[tools.{name}]"]
         if tool.description:
             lines.append(f"description = {_string(tool.description)}")
-        lines += [f"xyzwpr = {_vector(pose_to_xyzwpr(tool.T_flange_tcp))}", f"mass_kg = {_number(tool.mass)}",
+        lines += [f"xyzwpr = {_vector(pose_to_xyzwpr(tool.T_faceplate_tcp))}", f"mass_kg = {_number(tool.mass)}",
                   f"com_mm = {_vector(m_to_mm(tool.com))}", f"inertia_kgm2 = {_vector(_inertia6(tool.inertia))}"]
     if robot.inertials:
         lines += ["", "[inertia]", "# link = [mass kg, com x y z (m), ixx iyy izz ixy ixz iyz (kg·m²)]"]

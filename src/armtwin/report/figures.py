@@ -22,7 +22,7 @@ def arm_points(model: RobotModel, J: np.ndarray, tool: Tool | None = None) -> np
     frames = link_frames(model, J)
     points = [frames[i, :3, 3] for i in SKELETON]
     if tool is not None:
-        points.append((frames[-1] @ tool.T_flange_tcp)[:3, 3])
+        points.append((frames[-1] @ tool.T_faceplate_tcp)[:3, 3])
     return m_to_mm(np.array(points))
 
 
