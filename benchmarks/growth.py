@@ -21,7 +21,7 @@ from common import best_time, print_table
 from armtwin import load_robot
 from armtwin.dynamics import Payload, build_dynamics
 from armtwin.kinematics import faceplate, fk, ik_branches, kernels
-from armtwin.trajectory import Limits, time_optimal
+from armtwin.trajectory import MotionBounds, time_optimal
 
 HERE = Path(__file__).resolve().parent
 PEER_MAX_POSES = 100_000
@@ -99,7 +99,7 @@ def topp_series(robot, repeats: int) -> dict:
     """Seconds per TOPP-RA solve, ours (torque and charge limits) and toppra alone, against the waypoints."""
     tool = robot.tool("gripper")
     dyn = build_dynamics(robot, tool, Payload(5.0, tool.T_faceplate_tcp[:3, 3]))
-    limits = Limits(payload_accel=5.0)
+    limits = MotionBounds(payload_accel=5.0)
     sizes = [2, 5, 10, 20, 50, 100]
     series = {"waypoints": sizes, "topp": [], "toppra_alone": [], "grid_points": []}
     for k in sizes:

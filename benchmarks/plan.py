@@ -27,7 +27,7 @@ from armtwin.cell.collision import path_clearance
 from armtwin.cell.planner import PlannerSettings, rrt_connect
 from armtwin.conventions import deg_to_rad, pendant_to_serial
 from armtwin.dynamics import Payload, build_dynamics
-from armtwin.trajectory.topp import Limits, time_optimal
+from armtwin.trajectory.topp import MotionBounds, time_optimal
 
 
 def armtwin_plan(world, start, goal, seed):
@@ -43,7 +43,7 @@ def armtwin_transfer(world, dyn, start, goal, seed):
     t0 = time.perf_counter()
     path = rrt_connect(world, start, goal, PlannerSettings(margin_m=CLEARANCE_M, seed=seed))
     t1 = time.perf_counter()
-    traj = time_optimal(dyn, path.J, Limits(payload_accel=5.0))
+    traj = time_optimal(dyn, path.J, MotionBounds(payload_accel=5.0))
     t2 = time.perf_counter()
     check = path_clearance(world, data, traj.J, t=traj.t, exact_minimum=False)
     t3 = time.perf_counter()

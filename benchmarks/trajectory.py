@@ -30,7 +30,7 @@ from armtwin import load_robot
 from armtwin.cell import load_cell
 from armtwin.dynamics import Payload, build_dynamics
 from armtwin.dynamics.compiled import Buffers, CompiledModel
-from armtwin.trajectory import Limits, synchronized_profile, time_optimal
+from armtwin.trajectory import MotionBounds, synchronized_profile, time_optimal
 from armtwin.trajectory.topp import optimal_law, path_bounds, path_grid, spline_path
 from armtwin.trajectory.topp_reference import toppra_law
 from armtwin.trajectory.transfer import transfer_waypoints
@@ -73,7 +73,7 @@ def cell_transfer(robot):
     waypoints = transfer_waypoints(robot, tool, cell.pose(spec.pick), cell.pose(spec.place), cell.config,
                                    cell.pose(spec.retreat), [cell.pose(v) for v in spec.vias], cell.pose(spec.approach))
     dyn = build_dynamics(robot, tool, Payload.at_tcp(cell.charge_kg, tool))
-    return dyn, waypoints, Limits(payload_accel=cell.charge_accel_limit, tcp_speed=robot.tcp_speed)
+    return dyn, waypoints, MotionBounds(payload_accel=cell.charge_accel_limit, tcp_speed=robot.tcp_speed)
 
 
 def main() -> int:
@@ -86,7 +86,7 @@ def main() -> int:
     dyn = build_dynamics(robot, tool, Payload(5.0, tool.T_faceplate_tcp[:3, 3]))
     rng = np.random.default_rng(0)
     waypoints = np.array([robot.poses["qn"] + rng.uniform(-0.25, 0.25, 6) * i / 8 for i in range(9)])
-    limits = Limits(payload_accel=5.0)
+    limits = MotionBounds(payload_accel=5.0)
     time_optimal(dyn, waypoints, limits)
 
     start, goal = robot.poses["qz"], np.radians([30.0, -20.0, 10.0, 0.0, 45.0, 0.0])

@@ -12,7 +12,7 @@ from armtwin.dynamics import Payload, build_dynamics, gravity, rnea, tcp_acceler
 from armtwin.dynamics.compiled import Buffers, CompiledModel
 from armtwin.errors import Infeasible, InputError
 from armtwin import load_robot
-from armtwin.trajectory import Limits, time_optimal
+from armtwin.trajectory import MotionBounds, time_optimal
 from armtwin.trajectory.topp import optimal_law, path_bounds, path_grid, spline_path
 from armtwin.trajectory.topp_compiled import U_BOX, seidel_lp2d
 from armtwin.trajectory.topp_constraints import grid_terms
@@ -59,11 +59,11 @@ def _both(dyn, waypoints, limits):
 
 
 CASES = {
-    "joint and torque limits": ("dyn", "nine", Limits()),
-    "with the charge at 5 m/s²": ("dyn", "nine", Limits(payload_accel=5.0)),
-    "with the charge at 1 m/s² and 1 m/s at the TCP": ("dyn", "nine", Limits(payload_accel=1.0, tcp_speed=1.0)),
-    "150 kg on weak drives": ("heavy", "nine", Limits(payload_accel=8.0)),
-    "the cell's transfer": ("dyn", "transfer", Limits(payload_accel=5.0, tcp_speed=2.0)),
+    "joint and torque limits": ("dyn", "nine", MotionBounds()),
+    "with the charge at 5 m/s²": ("dyn", "nine", MotionBounds(payload_accel=5.0)),
+    "with the charge at 1 m/s² and 1 m/s at the TCP": ("dyn", "nine", MotionBounds(payload_accel=1.0, tcp_speed=1.0)),
+    "150 kg on weak drives": ("heavy", "nine", MotionBounds(payload_accel=8.0)),
+    "the cell's transfer": ("dyn", "transfer", MotionBounds(payload_accel=5.0, tcp_speed=2.0)),
 }
 
 
@@ -109,7 +109,7 @@ def test_random_problems_agree_with_toppra(ic, gripper):
                                drives=drives)
         step = rng.uniform(0.02, 0.5)
         waypoints = ic.poses["qn"] + np.cumsum(rng.uniform(-step, step, (int(rng.choice([2, 5, 20, 60])), 6)), axis=0)
-        limits = Limits(payload_accel=rng.choice([None, 0.5, 5.0]), tcp_speed=rng.choice([None, 0.3, 2.0]),
+        limits = MotionBounds(payload_accel=rng.choice([None, 0.5, 5.0]), tcp_speed=rng.choice([None, 0.3, 2.0]),
                         speed_scale=rng.uniform(0.2, 1.0))
         path, knots = spline_path(waypoints)
         grid = path_grid(knots, None if rng.random() < 0.5 else int(rng.integers(10, 400)))
@@ -131,7 +131,7 @@ def test_random_problems_agree_with_toppra(ic, gripper):
 def test_time_optimal_matches_the_toppra_path_after_its_checks(ic, gripper, dyn):
     """The whole call, the check between grid points and the sampling included, against the old path's result."""
     waypoints = _transfer(ic, gripper)
-    limits = Limits(payload_accel=5.0, tcp_speed=2.0)
+    limits = MotionBounds(payload_accel=5.0, tcp_speed=2.0)
     traj = time_optimal(dyn, waypoints, limits)
     _, _, law, reference = _both(dyn, waypoints, limits)
     assert law.duration <= traj.duration <= 1.02 * reference.duration
@@ -183,7 +183,7 @@ def test_a_straight_wrist_move_is_the_textbook_trapezoid(ic):
     dyn = build_dynamics(ic)
     start = ic.poses["qn"]
     goal = start + np.array([0.0, 0.0, 0.0, 0.0, 0.0, 3.0])
-    limits = Limits()
+    limits = MotionBounds()
     path, knots = spline_path(np.vstack([start, goal]))
     bounds = path_bounds(dyn, limits)
     law, _ = optimal_law(CompiledModel.of(dyn), Buffers.new(), path, path_grid(knots, 1000), bounds)
@@ -204,7 +204,7 @@ def test_a_path_the_motors_cannot_hold_is_infeasible_for_both_solvers(ic, grippe
         time_optimal(dyn, waypoints)
     path, knots = spline_path(waypoints)
     with pytest.raises(Infeasible, match="toppra found the path infeasible"):
-        toppra_law(dyn, knots, waypoints, path_grid(knots), path_bounds(dyn, Limits()))
+        toppra_law(dyn, knots, waypoints, path_grid(knots), path_bounds(dyn, MotionBounds()))
 
 
 @pytest.mark.parametrize("kwargs, message", [
@@ -212,8 +212,8 @@ def test_a_path_the_motors_cannot_hold_is_infeasible_for_both_solvers(ic, grippe
     ({"path_parameter": np.arange(4.0)}, "must be 9 finite"),
     ({"gridpoints": 0}, "whole number of intervals >= 1, got 0"),
     ({"gridpoints": 2.5}, "whole number of intervals >= 1, got 2.5"),
-    ({"limits": Limits(payload_accel=-1.0)}, r"payload acceleration limit must be positive \(m/s²\), got -1.0"),
-    ({"limits": Limits(tcp_speed=float("nan"))}, r"TCP speed limit must be positive \(m/s\), got nan"),
+    ({"limits": MotionBounds(payload_accel=-1.0)}, r"payload acceleration limit must be positive \(m/s²\), got -1.0"),
+    ({"limits": MotionBounds(tcp_speed=float("nan"))}, r"TCP speed limit must be positive \(m/s\), got nan"),
 ])
 def test_bad_input_is_named(ic, dyn, kwargs, message):
     with pytest.raises(InputError, match=message):
@@ -224,5 +224,5 @@ def test_both_r2000_arms_plan(ib):
     """The iB's own limits and inertials go through the same compiled terms (a second CompiledModel)."""
     dyn = build_dynamics(load_robot("r2000ib_210f"))
     waypoints = _nine(ib, seed=3)
-    _, _, law, reference = _both(dyn, waypoints, Limits(payload_accel=4.0))
+    _, _, law, reference = _both(dyn, waypoints, MotionBounds(payload_accel=4.0))
     assert law.duration == pytest.approx(reference.duration, rel=1e-3)

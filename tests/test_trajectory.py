@@ -13,7 +13,7 @@ from armtwin.errors import InputError
 from armtwin.kinematics import fk, ik_batch
 from armtwin.trajectory import (
     LinearSpeed,
-    Limits,
+    MotionBounds,
     Move,
     PathError,
     Trajectory,
@@ -156,7 +156,7 @@ def test_time_optimal_rides_the_limits_without_passing_them(ic, dyn):
     binding = max(report["peak_speed_ratio"], report["peak_accel_ratio"], report["peak_torque_ratio"])
     assert report["feasible"]
     assert 0.99 <= binding <= 1.0 + 1e-3
-    limited = time_optimal(dyn, waypoints, Limits(payload_accel=3.0))
+    limited = time_optimal(dyn, waypoints, MotionBounds(payload_accel=3.0))
     charge = feasibility(dyn, limited, 3.0)
     assert charge["feasible"] and 0.99 * 3.0 <= charge["peak_payload_accel"] <= 3.0 * 1.001
     assert limited.duration > traj.duration

@@ -167,7 +167,7 @@ def planned_cycle(cell: Cell, robot: RobotModel, world: CollisionModel, T_world_
     from armtwin.cell.free_transfer import collision_free_motion
     from armtwin.cell.planner import NoPath
     from armtwin.cell.transfer import plan_hot_transfer
-    from armtwin.trajectory.topp import Limits, time_optimal
+    from armtwin.trajectory.topp import MotionBounds, time_optimal
 
     moved = moved_cell(cell, T_world_robot)
     try:
@@ -179,7 +179,7 @@ def planned_cycle(cell: Cell, robot: RobotModel, world: CollisionModel, T_world_
         return PlannedCycle(np.inf, s["duration_s"], s["min_clearance_mm"] / 1000.0,
                             "the hot transfer breaks a limit or the cell's clearance")
     here = placed(world, T_world_robot)
-    limits = Limits(payload_accel=cell.charge_accel_limit, tcp_speed=robot.tcp_speed)
+    limits = MotionBounds(payload_accel=cell.charge_accel_limit, tcp_speed=robot.tcp_speed)
     tool = robot.tool(cell.tool)
     total, closest = s["duration_s"], s["min_clearance_mm"] / 1000.0
     for a, b in tour_moves(cell, names):

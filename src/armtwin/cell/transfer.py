@@ -27,7 +27,7 @@ from armtwin.trajectory import Trajectory, concatenate, quintic, times
 from armtwin.trajectory.cartesian import LinearSpeed
 from armtwin.trajectory.feasibility import feasibility
 from armtwin.trajectory.program import Move, plan_program
-from armtwin.trajectory.topp import Limits, time_optimal
+from armtwin.trajectory.topp import MotionBounds, time_optimal
 from armtwin.trajectory.transfer import line_deviation, transfer_waypoints
 
 
@@ -59,7 +59,7 @@ def plan_hot_transfer(cell: Cell, payload_accel_limit: float | None = None, char
     approach = cell.pose(spec.approach) if spec.approach else None
     vias = [cell.pose(name) for name in spec.vias]
     waypoints = transfer_waypoints(robot, tool, pick, place, cell.config, retreat, vias, approach)
-    limits = Limits(payload_accel=limit, tcp_speed=robot.tcp_speed, payload_jerk=payload_jerk)
+    limits = MotionBounds(payload_accel=limit, tcp_speed=robot.tcp_speed, payload_jerk=payload_jerk)
     world = cell_world(cell, robot)
     ends = [ik_batch(robot, T[None], near=waypoints[0], tool=tool, config=cell.config)[0][0]
             for T in (retreat if retreat is not None else pick, approach if approach is not None else place)]

@@ -485,7 +485,7 @@ def plan_joint(
     from armtwin.trajectory import jerk_limited, joint_move, quintic, time_optimal, times
     from armtwin.trajectory.feasibility import feasibility, judge
     from armtwin.trajectory.quintic import quintic_duration
-    from armtwin.trajectory.topp import Limits
+    from armtwin.trajectory.topp import MotionBounds
     from armtwin.trajectory.trajectory import Trajectory
 
     if profile not in PROFILES:
@@ -509,7 +509,7 @@ def plan_joint(
     elif profile == "jerk":
         traj = jerk_limited(model, J0, J1, speed_scale=speed / 100.0)
     else:
-        traj = time_optimal(dyn, np.vstack([J0, J1]), Limits(speed_scale=speed / 100.0))
+        traj = time_optimal(dyn, np.vstack([J0, J1]), MotionBounds(speed_scale=speed / 100.0))
     _print_motion(f"{model.title}: {profile} joint move at {speed:g} %", feasibility(dyn, traj, limit),
                   judge(dyn, traj, limit), as_json)
 

@@ -44,7 +44,7 @@ class NoExcitation(ArmtwinError):
 
 
 @dataclass(frozen=True)
-class ExcitationLimits:
+class ExcitationMargins:
     """Share of each limit the excitation may use, clearance to the joint limits (rad) and to the floor (m)."""
 
     fraction: float = 0.8
@@ -88,7 +88,7 @@ class _Problem:
     """The optimisation in x = (J0, a, b) with every linear map precomputed."""
 
     def __init__(self, dyn: DynamicsModel, basis: Basis, period: float, harmonics: int, samples: int,
-                 limits: ExcitationLimits, world: CollisionModel | None = None):
+                 limits: ExcitationMargins, world: CollisionModel | None = None):
         self.dyn, self.basis, self.period, self.harmonics, self.limits = dyn, basis, period, harmonics, limits
         self.world = world
         if world is not None:
@@ -147,7 +147,7 @@ def _heights(robot, J: np.ndarray) -> np.ndarray:
 
 
 def plan_excitation(dyn: DynamicsModel, period: float = 10.0, harmonics: int = 5, samples: int = 100,
-                    payload: Payload | None = None, limits: ExcitationLimits = ExcitationLimits(),
+                    payload: Payload | None = None, limits: ExcitationMargins = ExcitationMargins(),
                     seed: int = 0, iterations: int = 60, basis: Basis | None = None,
                     world: CollisionModel | None = None) -> Excitation:
     """The excitation of `dyn` (see the module); `payload` is carried during it (for the torque limits);

@@ -28,7 +28,7 @@ from armtwin.trajectory.trajectory import DEFAULT_RATE_HZ, Trajectory, times
 
 
 @dataclass(frozen=True)
-class Limits:
+class MotionBounds:
     """What bounds a time-optimal motion: fractions of the datasheet speeds, of the assumed joint
     accelerations and of the motor torques (margin below 1 keeps sampled peaks under the limits between the
     grid points), and the charge's acceleration limit (m/s², None: no limit)."""
@@ -72,8 +72,8 @@ class TimeLaw:
                 np.maximum(self.s_dot[i] + u * tau, 0.0), u)
 
 
-def time_optimal(dyn: DynamicsModel, waypoints: np.ndarray, limits: Limits = Limits(), gridpoints: int | None = None,
-                 rate_hz: float = DEFAULT_RATE_HZ, path_parameter: np.ndarray | None = None) -> Trajectory:
+def time_optimal(dyn: DynamicsModel, waypoints: np.ndarray, limits: MotionBounds = MotionBounds(),
+                 gridpoints: int | None = None, rate_hz: float = DEFAULT_RATE_HZ, path_parameter: np.ndarray | None = None) -> Trajectory:
     """The fastest motion through `waypoints` (K, 6) pendant joints along their cubic spline, starting and
     ending at rest, within `limits`; sampled at `rate_hz`. The grid has `gridpoints` uniform intervals (default
     200; with more than 10 waypoints, the default grid also holds every knot of the spline and the midpoints
@@ -134,7 +134,7 @@ def path_grid(knots: np.ndarray, gridpoints: int | None = None) -> np.ndarray:
     return grid
 
 
-def path_bounds(dyn: DynamicsModel, limits: Limits) -> PathBounds:
+def path_bounds(dyn: DynamicsModel, limits: MotionBounds) -> PathBounds:
     """The limits as bounds along the path, each multiplied by the margin."""
     robot = dyn.robot
     return PathBounds.of(dyn, limits.speed_scale * robot.limits.speed, limits.accel_scale * robot.drives.acceleration,
