@@ -73,7 +73,8 @@ class TimeLaw:
 
 
 def time_optimal(dyn: DynamicsModel, waypoints: np.ndarray, limits: MotionBounds = MotionBounds(),
-                 gridpoints: int | None = None, rate_hz: float = DEFAULT_RATE_HZ, path_parameter: np.ndarray | None = None) -> Trajectory:
+                 gridpoints: int | None = None, rate_hz: float = DEFAULT_RATE_HZ,
+                 path_parameter: np.ndarray | None = None) -> Trajectory:
     """The fastest motion through `waypoints` (K, 6) pendant joints along their cubic spline, starting and
     ending at rest, within `limits`; sampled at `rate_hz`. The grid has `gridpoints` uniform intervals (default
     200; with more than 10 waypoints, the default grid also holds every knot of the spline and the midpoints
