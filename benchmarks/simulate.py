@@ -11,7 +11,8 @@ integer control kinds), run in this process. Then sweeps: R point-to-point runs 
 and model mismatches in one compiled call (`simulate_batch`), as simulated seconds per wall second per core;
 the growth of the wall time with the simulated time (1 … 100 s, log-log slope, benchmarks/growth_simulation.png);
 and the per-call cost of armtwin's dynamics API (pendant joints, checked input) against raw pinocchio, for
-single calls and per row of a 1000-row batch.
+single calls and per row of a 1000-row batch, in wall time (`*_us`, `*_overhead`) and in CPU time
+(`*_us_cpu`, `*_pinocchio_us_cpu`, `*_overhead_cpu`); `tick_us_*_cpu` is the CPU time of one 1 kHz tick.
 
 Run: make bench, or python benchmarks/simulate.py [--json] [--repeats N] [--before REV] [--no-plot].
 """
@@ -267,6 +268,7 @@ def per_call(dyn, repeats: int) -> dict:
         raw_s, raw_cpu = (t / n for t in best_times(lambda: [raw(i) for i in range(n)], repeats))
         batch_s = best_time(batch, repeats) / n
         out[f"{name}_overhead_cpu"] = ours_cpu / raw_cpu
+        out[f"{name}_us_cpu"], out[f"{name}_pinocchio_us_cpu"] = ours_cpu * 1e6, raw_cpu * 1e6
         out[f"{name}_us"] = ours_s * 1e6
         out[f"{name}_batch_us_per_row"] = batch_s * 1e6
         out[f"{name}_pinocchio_us"] = raw_s * 1e6
@@ -309,6 +311,8 @@ def main() -> int:
     result["speedup_workspace"] = result["rtf_workspace"] / result["rtf_floor_workspace"]
     result.update(rtf_computed_torque_cpu=SIMULATED_S / ct_cpu, rtf_workspace_cpu=SIMULATED_S / ws_cpu,
                   rtf_floor_cpu=SIMULATED_S / floor_cpu, rtf_floor_workspace_cpu=SIMULATED_S / floor_ws_cpu)
+    ticks = len(reference.t) - 1
+    result.update(tick_us_computed_torque_cpu=ct_cpu / ticks * 1e6, tick_us_workspace_cpu=ws_cpu / ticks * 1e6)
     kernel = kernel_before(args.before)
     if kernel is not None:
         simulate_before(kernel, plant, ct, reference)

@@ -239,3 +239,50 @@ def test_bad_input_is_rejected(ic):
         Payload(-1.0)
     with pytest.raises(InputError, match="no inertial"):
         build_dynamics(dataclasses.replace(ic, inertials=()))
+
+
+def test_compiled_calls_match_pinocchio_single_and_batch(ic, rng):
+    """rnea, crba, gravity and aba (one compiled call each, dynamics/calls.py) against pinocchio on the serial
+    joints; a single call gives its batch row; a payload change reaches them."""
+    import pinocchio as pin
+
+    dyn = build_dynamics(ic, ic.tool("gripper"), Payload(30.0, np.array([0.0, 0.0, 0.3])))
+    data = dyn.create_data()
+    J = random_joints(ic, 20, rng)
+    J_dot, J_ddot = rng.uniform(-1.5, 1.5, (20, 6)), rng.uniform(-4.0, 4.0, (20, 6))
+
+    def expected(dyn):
+        rows = list(zip(J @ D.T, J_dot @ D.T, J_ddot @ D.T))
+        tau = np.array([pin.rnea(dyn.pin, data, q, v, a) for q, v, a in rows]) @ D
+        M = D.T @ np.array([pin.crba(dyn.pin, data, q) for q, _, _ in rows]) @ D
+        G = np.array([pin.computeGeneralizedGravity(dyn.pin, data, q) for q, _, _ in rows]) @ D
+        return tau, M, G
+
+    tau, M, G = expected(dyn)
+    assert _rel(rnea(dyn, data, J, J_dot, J_ddot), tau) < 1e-12
+    assert _rel(crba(dyn, data, J), M) < 1e-12
+    assert _rel(gravity(dyn, data, J), G) < 1e-12
+    assert _rel(aba(dyn, data, J, J_dot, tau), J_ddot) < 1e-10
+    for k in (0, 7, 19):
+        assert np.array_equal(rnea(dyn, data, J[k], J_dot[k], J_ddot[k]), rnea(dyn, data, J, J_dot, J_ddot)[k])
+        assert np.array_equal(crba(dyn, data, J[k]), crba(dyn, data, J)[k])
+        assert np.array_equal(gravity(dyn, data, J[k]), gravity(dyn, data, J)[k])
+        assert np.array_equal(aba(dyn, data, J[k], J_dot[k], tau[k]), aba(dyn, data, J, J_dot, tau)[k])
+    set_payload(dyn, Payload(120.0, np.array([0.1, 0.0, 0.4])))
+    tau_heavy, _, G_heavy = expected(dyn)
+    assert _rel(rnea(dyn, data, J[3], J_dot[3], J_ddot[3]), tau_heavy[3]) < 1e-12
+    assert _rel(gravity(dyn, data, J), G_heavy) < 1e-12 and _rel(G_heavy, G) > 1e-3
+
+
+def test_a_non_finite_single_call_names_the_argument(ic):
+    dyn = build_dynamics(ic)
+    data = dyn.create_data()
+    zero, bad = np.zeros(6), np.array([0.0, np.inf, 0.0, 0.0, 0.0, 0.0])
+    with pytest.raises(InputError, match="J_dot must be finite"):
+        rnea(dyn, data, zero, bad, zero)
+    with pytest.raises(InputError, match="tau must be finite"):
+        aba(dyn, data, zero, zero, bad * np.nan)
+    with pytest.raises(InputError, match="J must be finite"):
+        crba(dyn, data, bad)
+    with pytest.raises(InputError, match="shaped"):
+        rnea(dyn, data, zero, zero, np.zeros(5))

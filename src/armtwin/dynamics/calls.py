@@ -28,10 +28,9 @@ entry = numba.njit(**{**OPTIONS, "nogil": False}, _nrt=False)
 _P, _T, _AXIS, _MASS, _COM, _INERTIA, _ARMATURE, _GRAVITY, _D, _D_INV = (int(FLAT_OFFSET[name]) for name in FLAT_LAYOUT)
 _END = _D_INV + 36
 #: The scratch of every call: world rotations, origins, axes, centres, inertias (kinematics), ω, ω̇ and origin
-#: accelerations (RNEA), Jacobian columns and M (mass matrix), articulated inertias and per-body rows (ABA), and
-#: four serial 6-vectors.
-_RW, _O, _Z, _C, _IW, _W, _DW, _AO, _JV, _IA, _LINK, _M, _Q, _V, _A, _TAU, _SIZE = np.cumsum(
-    [0, 63, 21, 18, 18, 54, 18, 18, 18, 18, 216, 156, 36, 6, 6, 6, 6]).tolist()
+#: accelerations (RNEA), articulated inertias and per-body rows (ABA), M, and four serial 6-vectors.
+_RW, _O, _Z, _C, _IW, _W, _DW, _AO, _IA, _LINK, _M, _Q, _V, _A, _TAU, _SIZE = np.cumsum(
+    [0, 63, 21, 18, 18, 54, 18, 18, 18, 216, 156, 36, 6, 6, 6, 6]).tolist()
 SCRATCH = np.zeros(_SIZE)
 
 
@@ -85,7 +84,7 @@ def _rnea_pendant(flat, s, J, J_dot, J_ddot, gravity_on, tau):
     _serial(D, J_ddot, a)
     o, z, c, Iw = _kinematics_of(flat, s, q)
     _rnea(gravity, mass, armature, o, z, c, Iw, s[_W:_DW].reshape((6, 3)), s[_DW:_AO].reshape((6, 3)),
-          s[_AO:_JV].reshape((6, 3)), v, a, gravity_on, t)
+          s[_AO:_IA].reshape((6, 3)), v, a, gravity_on, t)
     _transposed(D, t, tau)
     return math.isfinite(tau[0] + tau[1] + tau[2] + tau[3] + tau[4] + tau[5])
 
@@ -97,7 +96,7 @@ def _crba_pendant(flat, s, J, M_J):
     q, column, M = s[_Q:_V], s[_V:_A], s[_M:_Q].reshape((6, 6))
     _serial(D, J, q)
     o, z, c, Iw = _kinematics_of(flat, s, q)
-    _mass_matrix(mass, armature, z, o, c, Iw, s[_JV:_IA].reshape((6, 3)), M)
+    _mass_matrix(mass, armature, z, o, c, Iw, M)
     total = 0.0
     for j in range(6):  # column j of Dᵀ·M·D is Dᵀ·(M·D[:, j])
         for i in range(6):

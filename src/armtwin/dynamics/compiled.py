@@ -114,7 +114,6 @@ class Buffers(NamedTuple):
     w: np.ndarray  # (6, 3) angular velocities
     dw: np.ndarray  # (6, 3) angular accelerations
     ao: np.ndarray  # (6, 3) linear accelerations of the origins
-    Jv: np.ndarray  # (6, 3) linear Jacobian columns of one body
     L: np.ndarray  # (6, 6) Cholesky or LU factor
     jac: np.ndarray  # (6, 6) TCP Jacobian
     dJv: np.ndarray  # (6,) J̇·q̇ of the TCP
@@ -136,7 +135,7 @@ class Buffers(NamedTuple):
 
     @classmethod
     def new(cls) -> "Buffers":
-        three = [np.zeros((6, 3)) for _ in range(4)]
+        three = [np.zeros((6, 3)) for _ in range(3)]
         six = [np.zeros(6) for _ in range(6)]
         return cls(np.zeros((7, 3, 3)), np.zeros((7, 3)), np.zeros((6, 3)), np.zeros((6, 3)), np.zeros((6, 3, 3)),
                    *three, np.zeros((6, 6)), np.zeros((6, 6)), *six, np.zeros((3, 3)), np.zeros(3),
@@ -280,36 +279,44 @@ def _rnea(gravity, mass, armature, o, z, cm, Iw, w, dw, ao, v, a, gravity_on, ta
 
 @inline
 def mass_matrix(km, b, M):
-    """Thesis eq. 4.46, M = Σᵢ (mᵢ·Jᵥᵢᵀ·Jᵥᵢ + J_ωᵢᵀ·Iᵢ·J_ωᵢ) + diag(armature), on the kinematics in b."""
-    _mass_matrix(km.mass, km.armature, b.z, b.o, b.c, b.Iw, b.Jv, M)
+    """The joint-space inertia M = Σᵢ (mᵢ·Jᵥᵢᵀ·Jᵥᵢ + J_ωᵢᵀ·Iᵢ·J_ωᵢ) + diag(armature) (thesis eq. 4.46), by the
+    composite-rigid-body algorithm, on the kinematics in b."""
+    _mass_matrix(km.mass, km.armature, b.z, b.o, b.c, b.Iw, M)
 
 
 @njit
-def _mass_matrix(mass, armature, z, o, cm, Iw, Jv, M):
-    """`mass_matrix` on the arrays it uses."""
-    for j in range(6):
-        for k in range(6):
-            M[j, k] = 0.0
-    for i in range(6):
-        cx, cy, cz = cm[i, 0], cm[i, 1], cm[i, 2]
+def _mass_matrix(mass, armature, z, o, cm, Iw, M):
+    """`mass_matrix` on the arrays it uses: CRBA (Featherstone 2008 §6.2) in WORLD axes at the WORLD origin,
+    where a composite body is its mass, first moment h = Σ m·c and rotational inertia about the origin I_O
+    (each a plain sum); F = I^c_i·S_i = (I_O·z + h × s, m·s − h × z) with S_i = (z; s = o × z), and
+    M_ij = S_jᵀ·F for j ≤ i."""
+    m, hx, hy, hz = 0.0, 0.0, 0.0, 0.0
+    Ixx, Iyy, Izz, Ixy, Ixz, Iyz = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    for i in range(5, -1, -1):
+        mi, cx, cy, cz = mass[i], cm[i, 0], cm[i, 1], cm[i, 2]
+        m += mi
+        hx, hy, hz = hx + mi * cx, hy + mi * cy, hz + mi * cz
+        Ixx += Iw[i, 0, 0] + mi * (cy * cy + cz * cz)
+        Iyy += Iw[i, 1, 1] + mi * (cx * cx + cz * cz)
+        Izz += Iw[i, 2, 2] + mi * (cx * cx + cy * cy)
+        Ixy += Iw[i, 0, 1] - mi * cx * cy
+        Ixz += Iw[i, 0, 2] - mi * cx * cz
+        Iyz += Iw[i, 1, 2] - mi * cy * cz
+        zx, zy, zz, ox, oy, oz = z[i, 0], z[i, 1], z[i, 2], o[i, 0], o[i, 1], o[i, 2]
+        sx, sy, sz = oy * zz - oz * zy, oz * zx - ox * zz, ox * zy - oy * zx
+        nx = Ixx * zx + Ixy * zy + Ixz * zz + hy * sz - hz * sy
+        ny = Ixy * zx + Iyy * zy + Iyz * zz + hz * sx - hx * sz
+        nz = Ixz * zx + Iyz * zy + Izz * zz + hx * sy - hy * sx
+        fx = m * sx - (hy * zz - hz * zy)
+        fy = m * sy - (hz * zx - hx * zz)
+        fz = m * sz - (hx * zy - hy * zx)
         for j in range(i + 1):
-            dx, dy, dz = cx - o[j, 0], cy - o[j, 1], cz - o[j, 2]
-            Jv[j, 0] = z[j, 1] * dz - z[j, 2] * dy
-            Jv[j, 1] = z[j, 2] * dx - z[j, 0] * dz
-            Jv[j, 2] = z[j, 0] * dy - z[j, 1] * dx
-        m = mass[i]
-        for j in range(i + 1):
-            zx, zy, zz = z[j, 0], z[j, 1], z[j, 2]
-            Ix = Iw[i, 0, 0] * zx + Iw[i, 0, 1] * zy + Iw[i, 0, 2] * zz
-            Iy = Iw[i, 1, 0] * zx + Iw[i, 1, 1] * zy + Iw[i, 1, 2] * zz
-            Iz = Iw[i, 2, 0] * zx + Iw[i, 2, 1] * zy + Iw[i, 2, 2] * zz
-            jx, jy, jz = m * Jv[j, 0], m * Jv[j, 1], m * Jv[j, 2]
-            for k in range(j + 1):
-                M[j, k] += jx * Jv[k, 0] + jy * Jv[k, 1] + jz * Jv[k, 2] + z[k, 0] * Ix + z[k, 1] * Iy + z[k, 2] * Iz
-    for j in range(6):
-        M[j, j] += armature[j]
-        for k in range(j):
-            M[k, j] = M[j, k]
+            wx, wy, wz, px, py, pz = z[j, 0], z[j, 1], z[j, 2], o[j, 0], o[j, 1], o[j, 2]
+            value = wx * nx + wy * ny + wz * nz + (py * wz - pz * wy) * fx + (pz * wx - px * wz) * fy \
+                + (px * wy - py * wx) * fz
+            M[i, j] = value
+            M[j, i] = value
+        M[i, i] += armature[i]
 
 
 @inline

@@ -34,7 +34,7 @@ D = serial_rate_map()
 def _new_buffers():
     """Buffers.new in compiled code (one set per thread)."""
     return Buffers(np.zeros((7, 3, 3)), np.zeros((7, 3)), np.zeros((6, 3)), np.zeros((6, 3)), np.zeros((6, 3, 3)),
-                   np.zeros((6, 3)), np.zeros((6, 3)), np.zeros((6, 3)), np.zeros((6, 3)), np.zeros((6, 6)),
+                   np.zeros((6, 3)), np.zeros((6, 3)), np.zeros((6, 3)), np.zeros((6, 6)),
                    np.zeros((6, 6)), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6),
                    np.zeros((3, 3)), np.zeros(3), np.zeros((6, 6)), np.zeros(6), np.zeros(6), np.zeros((4, 12)),
                    np.zeros(12), np.zeros(6), np.zeros((6, 6, 6)), np.zeros((6, 26)))
