@@ -30,8 +30,6 @@ D = serial_rate_map()
 _F64 = np.dtype(np.float64)
 _ND = np.ndarray
 _SIX = (6,)
-_ZERO = np.zeros(6)
-_ZERO.flags.writeable = False
 
 
 def _checked(*arrays):
@@ -122,12 +120,12 @@ def gravity(dyn: DynamicsModel, data: pin.Data, J) -> np.ndarray:
     """Gravity torques G(J) = ∂V/∂J: the torques that hold the arm still."""
     if type(J) is _ND and J.shape == _SIX and J.dtype is _F64:  # _single(J)
         tau = np.empty(6)
-        if calls.rnea_one(dyn.flat, calls.SCRATCH, J, _ZERO, _ZERO, 1.0, tau):
+        if calls.gravity_one(dyn.flat, calls.SCRATCH, J, tau):
             return tau
         raise _not_finite(J=J)
     (Jb,), single = _checked(J)
-    out, zero = np.empty_like(Jb), np.zeros_like(Jb)
-    if not calls.rnea_rows(dyn.flat, calls.SCRATCH, Jb, zero, zero, 1.0, out):
+    out = np.empty_like(Jb)
+    if not calls.gravity_rows(dyn.flat, calls.SCRATCH, Jb, out):
         raise _not_finite()
     return out[0] if single else out
 

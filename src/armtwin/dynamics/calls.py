@@ -44,12 +44,12 @@ def _model(flat):
 
 
 @inline
-def _kinematics_of(flat, s, q):
+def _kinematics_of(flat, s, q, with_inertia=True):
     """The compiled kinematics at serial q into the scratch; returns the views of it."""
     P, T, axis, mass, com, inertia, armature, gravity, D, D_inv = _model(flat)
     Rw, o, z = s[_RW:_O].reshape((7, 3, 3)), s[_O:_Z].reshape((7, 3)), s[_Z:_C].reshape((6, 3))
     c, Iw = s[_C:_IW].reshape((6, 3)), s[_IW:_W].reshape((6, 3, 3))
-    _kinematics(P, T, axis, com, inertia, q, Rw, o, z, c, Iw)
+    _kinematics(P, T, axis, com, inertia, q, Rw, o, z, c, Iw, with_inertia)
     return o, z, c, Iw
 
 
@@ -85,6 +85,25 @@ def _rnea_pendant(flat, s, J, J_dot, J_ddot, gravity_on, tau):
     o, z, c, Iw = _kinematics_of(flat, s, q)
     _rnea(gravity, mass, armature, o, z, c, Iw, s[_W:_DW].reshape((6, 3)), s[_DW:_AO].reshape((6, 3)),
           s[_AO:_IA].reshape((6, 3)), v, a, gravity_on, t)
+    _transposed(D, t, tau)
+    return math.isfinite(tau[0] + tau[1] + tau[2] + tau[3] + tau[4] + tau[5])
+
+
+@inline
+def _gravity_pendant(flat, s, J, tau):
+    """τ_J = Dᵀ·G(D·J) into tau; whether it is finite. G_j = z_j·((h_j − m_j·o_j) × (−g)) with m_j and h_j the
+    mass and first moment Σ mᵢ·cᵢ of the bodies j … 6 (the static moment of their weight about joint j)."""
+    D, gravity, mass = flat[_D:_D_INV].reshape((6, 6)), flat[_GRAVITY:_D], flat[_MASS:_COM]
+    q, t = s[_Q:_V], s[_TAU:_SIZE]
+    _serial(D, J, q)
+    o, z, c, Iw = _kinematics_of(flat, s, q, False)
+    gx, gy, gz = -gravity[0], -gravity[1], -gravity[2]
+    m, hx, hy, hz = 0.0, 0.0, 0.0, 0.0
+    for j in range(5, -1, -1):
+        m += mass[j]
+        hx, hy, hz = hx + mass[j] * c[j, 0], hy + mass[j] * c[j, 1], hz + mass[j] * c[j, 2]
+        rx, ry, rz = hx - m * o[j, 0], hy - m * o[j, 1], hz - m * o[j, 2]
+        t[j] = z[j, 0] * (ry * gz - rz * gy) + z[j, 1] * (rz * gx - rx * gz) + z[j, 2] * (rx * gy - ry * gx)
     _transposed(D, t, tau)
     return math.isfinite(tau[0] + tau[1] + tau[2] + tau[3] + tau[4] + tau[5])
 
@@ -141,6 +160,21 @@ def rnea_rows(flat, s, J, J_dot, J_ddot, gravity_on, tau):
     finite = True
     for k in range(J.shape[0]):
         finite &= _rnea_pendant(flat, s, J[k], J_dot[k], J_ddot[k], gravity_on, tau[k])
+    return finite
+
+
+@entry
+def gravity_one(flat, s, J, tau):
+    """`_gravity_pendant` for one vector."""
+    return _gravity_pendant(flat, s, J, tau)
+
+
+@entry
+def gravity_rows(flat, s, J, tau):
+    """`_gravity_pendant` for every row of J (N, 6); whether all are finite."""
+    finite = True
+    for k in range(J.shape[0]):
+        finite &= _gravity_pendant(flat, s, J[k], tau[k])
     return finite
 
 

@@ -28,7 +28,8 @@ from armtwin.kinematics.elementary import sin_cos
 
 _PACKAGE = Path(__file__).resolve().parents[1]
 #: The modules whose compiled functions call into one another (this one, the plant and loop, the control laws).
-_COMPILED_SOURCES = ("dynamics/compiled.py", "simulation/*.py", "control/*.py", "kinematics/elementary.py", "jit.py")
+_COMPILED_SOURCES = ("dynamics/compiled.py", "dynamics/calls.py", "simulation/*.py", "control/*.py",
+                     "kinematics/elementary.py", "jit.py")
 
 
 def forget_stale_cache(package: Path = _PACKAGE) -> bool:
@@ -147,13 +148,13 @@ class Buffers(NamedTuple):
 def kinematics(km, q, b):
     """Forward kinematics in WORLD: joint rotations R_i = R_{i−1}·R_parent·Rot_k(q_i) and origins, axes, centres
     of mass and inertias R·I·Rᵀ of the bodies, into b."""
-    _kinematics(km.R_parent, km.p_parent, km.axis, km.com, km.inertia, q, b.Rw, b.o, b.z, b.c, b.Iw)
+    _kinematics(km.R_parent, km.p_parent, km.axis, km.com, km.inertia, q, b.Rw, b.o, b.z, b.c, b.Iw, True)
 
 
 @njit
-def _kinematics(P, T, axis, com, inertia, q, Rw, o, z, c, Iw):
-    """`kinematics` on the arrays it uses; scalars in registers, no array views (numba counts references on
-    every view)."""
+def _kinematics(P, T, axis, com, inertia, q, Rw, o, z, c, Iw, with_inertia):
+    """`kinematics` on the arrays it uses (Iw only if with_inertia: gravity needs none); scalars in registers,
+    no array views (numba counts references on every view)."""
     p00, p01, p02, p10, p11, p12, p20, p21, p22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
     ox, oy, oz = 0.0, 0.0, 0.0
     for i in range(6):
@@ -195,6 +196,8 @@ def _kinematics(P, T, axis, com, inertia, q, Rw, o, z, c, Iw):
         c[i, 0] = ox + p00 * cx + p01 * cy + p02 * cz
         c[i, 1] = oy + p10 * cx + p11 * cy + p12 * cz
         c[i, 2] = oz + p20 * cx + p21 * cy + p22 * cz
+        if not with_inertia:
+            continue
         # Iw = R·I·Rᵀ: first the rows of R·I, then their products with the rows of R (symmetric)
         for r in range(3):
             r0, r1, r2 = Rw[i, r, 0], Rw[i, r, 1], Rw[i, r, 2]
