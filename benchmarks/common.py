@@ -17,6 +17,17 @@ def best_time(fn, repeats: int) -> float:
     return best
 
 
+def best_cpu_time(fn, repeats: int) -> float:
+    """Smallest CPU time (s) of this process over `repeats` calls: on a shared machine a call of a few ms is
+    interrupted more often the longer it runs, which the wall time counts and the CPU time does not."""
+    best = np.inf
+    for _ in range(repeats):
+        c0 = time.process_time()
+        fn()
+        best = min(best, time.process_time() - c0)
+    return best
+
+
 def print_table(title: str, result: dict, digits: int = 2) -> None:
     """The result as a two-column rich table."""
     from rich.console import Console

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from common import best_time, print_table
+from common import best_cpu_time, best_time, print_table
 
 from armtwin import load_robot
 from armtwin.dynamics import Payload, build_dynamics
@@ -94,7 +94,8 @@ def toppra_alone(robot, waypoints):
 
 
 def topp_series(robot, repeats: int) -> dict:
-    """Seconds per TOPP-RA solve, ours (torque and charge limits) and toppra alone, against the waypoints."""
+    """CPU seconds per TOPP-RA solve, ours (the whole time_optimal call, torque and charge limits) and toppra
+    alone, against the waypoints."""
     tool = robot.tool("gripper")
     dyn = build_dynamics(robot, tool, Payload(5.0, tool.T_flange_tcp[:3, 3]))
     limits = Limits(payload_accel=5.0)
@@ -102,13 +103,13 @@ def topp_series(robot, repeats: int) -> dict:
     series = {"waypoints": sizes, "topp": [], "toppra_alone": [], "grid_points": []}
     for k in sizes:
         waypoints = waypoints_along(robot, k)
-        series["topp"].append(best_time(lambda: time_optimal(dyn, waypoints, limits), repeats))
-        series["toppra_alone"].append(best_time(lambda: toppra_alone(robot, waypoints), repeats))
+        series["topp"].append(best_cpu_time(lambda: time_optimal(dyn, waypoints, limits), repeats))
+        series["toppra_alone"].append(best_cpu_time(lambda: toppra_alone(robot, waypoints), repeats))
         series["grid_points"].append(len(grid_of(waypoints)[1]))
     return series
 
 
-def plot(path: Path, title: str, xlabel: str, sizes, lines: dict) -> None:
+def plot(path: Path, title: str, xlabel: str, sizes, lines: dict, ylabel: str = "time per call (s)") -> None:
     """Log-log lines (label → seconds), the slope of each in its label."""
     import matplotlib
 
@@ -120,7 +121,7 @@ def plot(path: Path, title: str, xlabel: str, sizes, lines: dict) -> None:
         if len(ys):
             ax.loglog(xs[:len(ys)], ys, style, label=f"{label} (slope {slope(xs[:len(ys)], ys):.2f})")
     ax.set_xlabel(xlabel)
-    ax.set_ylabel("time per call (s)")
+    ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
@@ -145,7 +146,7 @@ def main() -> int:
     w = topp["waypoints"]
     plot(HERE / "growth_topp.png", "TOPP-RA: time against waypoints (same grid, same run)", "waypoints", w,
          {"armtwin, torque + charge limits": (w, topp["topp"], "o-"),
-          "toppra alone, joint limits": (w, topp["toppra_alone"], "o--")})
+          "toppra alone, joint limits": (w, topp["toppra_alone"], "o--")}, "CPU time per call (s)")
     result = {"ik_slope": slope(n, kin["ik"]), "fk_slope": slope(n, kin["fk"]),
               "topp_slope": slope(w, topp["topp"]), "toppra_alone_slope": slope(w, topp["toppra_alone"]),
               "ik_ns_per_pose_at_max": kin["ik"][-1] / n[-1] * 1e9, "fk_ns_per_pose_at_max": kin["fk"][-1] / n[-1] * 1e9,

@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 
 import numpy as np
 import toppra
@@ -24,7 +23,7 @@ import toppra.algorithm
 import toppra.constraint
 from ruckig import InputParameter, Ruckig, Trajectory as RuckigTrajectory
 
-from common import best_time, print_table
+from common import best_cpu_time, best_time, print_table
 
 from armtwin import load_robot
 from armtwin.cell import load_cell
@@ -46,16 +45,6 @@ def toppra_alone(robot, waypoints):
                    toppra.constraint.JointAccelerationConstraint(np.stack([-a, a], axis=1))]
     solver = toppra.algorithm.TOPPRA(constraints, path, gridpoints=path_grid(knots))
     return solver.compute_parameterization(0.0, 0.0)
-
-
-def best_cpu_time(fn, repeats: int) -> float:
-    """Smallest CPU time (s) of this process over `repeats` calls."""
-    best = np.inf
-    for _ in range(repeats):
-        c0 = time.process_time()
-        fn()
-        best = min(best, time.process_time() - c0)
-    return best
 
 
 def solvers(dyn, waypoints, limits):
