@@ -53,7 +53,8 @@ DISTINCT_TOL = 1e-7
 LIMIT_TOL = 1e-9
 TWO_PI = 2.0 * math.pi
 
-#: Batches of at least this many poses run on every numba thread: waking the threads costs some 10-50 µs.
+#: Batches of at least this many poses run on every numba thread (waking them costs more than a smaller
+#: batch's work: at 4096 poses, parallel calls were slower than serial ones).
 PARALLEL_MIN_POSES = 16384
 
 #: Pieces copied into the kernels that call them (numba inlines them in its own IR), so that the compiler

@@ -63,7 +63,7 @@ def stream_out(dst, start, src, count):
     """dst[start:start + count] = src[:count] for flat float arrays: the whole 64-byte lines of the destination
     by streaming stores, the ragged ends by ordinary ones (the caller ends its kernel with store_fence)."""
     m = 0
-    address = dst.ctypes.data + 8 * start
+    address = int(dst.ctypes.data) + 8 * start  # int64: uint64 with int64 arithmetic would give float64
     if address % 8 == 0:
         head = (LINE_BYTES - address % LINE_BYTES) % LINE_BYTES // 8
         while m < min(head, count):
