@@ -95,6 +95,10 @@ def test_out_buffers_are_checked(ic, rng):
         ik_branches(ic, T, out=(np.empty((10, 8, 6)), np.empty((8, 10)).T))
     with pytest.raises(InputError, match="out must be"):
         faceplate(ic, np.zeros((10, 6)), out=np.empty((10, 4, 3)))
+    frozen = np.empty((10, 4, 4))
+    frozen.setflags(write=False)
+    with pytest.raises(InputError, match="writeable"):
+        faceplate(ic, np.zeros((10, 6)), out=frozen)
 
 
 def test_single_fk_without_a_tool_composes_the_mount(ic, rng):

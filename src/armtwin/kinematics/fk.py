@@ -42,8 +42,10 @@ def faceplate(model: RobotModel, J: np.ndarray, out: np.ndarray | None = None) -
     """
     J = as_kernel_array(J)
     T = np.empty((J.shape[0], 4, 4)) if out is None else out
-    if T.shape != (J.shape[0], 4, 4) or T.dtype != float or not (T.flags.c_contiguous and T.flags.aligned):
-        raise InputError(f"out must be a C-contiguous float array shaped ({J.shape[0]}, 4, 4), got {T.shape}")
+    flags = T.flags
+    writeable = flags.c_contiguous and flags.aligned and flags.writeable
+    if T.shape != (J.shape[0], 4, 4) or T.dtype != float or not writeable:
+        raise InputError(f"out must be a writeable C-contiguous float array shaped ({J.shape[0]}, 4, 4), got {T.shape}")
     if not tcp_poses(Constants.of(model).array, J, _NO_TOOL, False, False, T):
         raise InputError("joints contain NaN or infinity")
     return T
