@@ -135,3 +135,24 @@ def test_point_logic_blocks_after_a_cached_line():
     first, second, third = program.instructions
     assert [line.text for line in first.logic] == ["DO[1]=ON "] and [line.text for line in second.logic] == ["DO[2]=ON "]
     assert third.logic == () and third.kind == "assignment"
+
+
+def _is_section_line(line: str, name: str) -> bool:
+    """The rule a section line follows, written out: '/' within the first four characters, the first word
+    of the stripped line in any case equal to the name (/END may run on)."""
+    if "/" not in line[:4] or not line.strip().startswith("/"):
+        return False
+    head = line.strip().split(" ")[0].upper()
+    return head.startswith("/END") if name == "/END" else head == name
+
+
+@pytest.mark.parametrize("line", ["/MN", "/mn", "   /MN", "    /MN", "\t/MN", "/MN  ", "/MN x", "/MN\tx", "/MNX",
+                                  "x/MN", "//MN", "/MN\t", " \x0c/Mn", "/MN:"])
+def test_a_section_line_is_found_by_the_rule_it_follows(line):
+    text = f"/PROG  T\n{line}\n   1:  R[1]=1 ;\n /end of file\n"
+    if _is_section_line(line, "/MN"):
+        program = P.parse_text(text)
+        assert [i.kind for i in program.instructions] == ["assignment"] and program.instructions[0].line == 3
+    else:
+        with pytest.raises(ParseError, match="no /MN section"):
+            P.parse_text(text)

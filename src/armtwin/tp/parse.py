@@ -41,10 +41,12 @@ from armtwin.tp.ast import (
 
 SECTIONS = ("/PROG", "/ATTR", "/APPL", "/MN", "/POS", "/END")
 #: A section's line: up to three blanks, the name in any case, then the end of the line or a space (/END may
-#: run on: /END_OF_FILE). `[^\S\n]` is white space within one line.
-_SECTION = re.compile(r"^[^\S\n]{0,3}(/(?:PROG|ATTR|APPL|MN|POS)(?=[^\S\n]*$| )|/END)", re.M | re.I)
+#: run on: /END_OF_FILE). The name is looked for (a literal '/' the search skips to), then what is around it.
+_SECTION = re.compile(r"/(PROG|ATTR|APPL|MN|POS|END)", re.I)
+_SECTION_TAIL = re.compile(r"[^\S\n]*$| ", re.M)  # `[^\S\n]` is white space within one line
 _LINE = re.compile(r"^(\s*)(\d*)\s*:(.*)$")
-_POS_RECORD = re.compile(r"P\[[^\]]*\]\s*\{.*?\}\s*;", re.S)
+#: A /POS record: from P[...]{ to the first '}' that ';' follows (the loop unrolled: no step per character).
+_POS_RECORD = re.compile(r"P\[[^\]]*\]\s*\{[^}]*(?:\}(?!\s*;)[^}]*)*\}\s*;")
 #: Words only a non-English pendant prints (German listings: tp-format.md §3).
 _FOREIGN = re.compile(r"\b(WENN|WARTE|AUFRUF|BENUTZER_NUM|WKZ_NUM|TRAGLST|ZEIT VOR|WEG VOR|KOMMENTAR|ZEILEN|"
                       r"SCHUTZ|KONFIG|SPRUNG|MARKE)\b|\[&\]|=\(?(AN|AUS)\)?\s*;")
@@ -233,10 +235,13 @@ def parse_text(text: str, source: str = "<tp>") -> Program:
     lines = text_lf.split("\n")
     starts, row, counted = {}, 0, 0
     for m in _SECTION.finditer(text_lf):
+        lead = text_lf[text_lf.rfind("\n", 0, m.start()) + 1:m.start()]
+        head = "/" + m.group(1).upper()
+        if len(lead) > 3 or (lead and not lead.isspace()) or (head != "/END" and not _SECTION_TAIL.match(text_lf, m.end())):
+            continue
         row += text_lf.count("\n", counted, m.start())
         counted = m.start()
-        head = m.group(1).upper()
-        starts.setdefault("/END" if head.startswith("/END") else head, row)
+        starts.setdefault(head, row)
     if "/PROG" not in starts:
         raise ParseError(source, 1, 1, "not a TP program: no /PROG line (an .LS file can also be a listing or a log)",
                          lines[0][:80] if lines else "")
