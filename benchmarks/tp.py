@@ -1,8 +1,9 @@
 """TP parsing and checking speed over the whole corpus (shared/corpus/tp), against lark alone.
 
-armtwin recognises the common statement shapes and /POS records with hand-written patterns (tp/fastpath.py,
-parse._fast_record; lark parses a recognised line's tree only when it is used), parses every other shape once
-with lark, and reads each distinct line once; every cache is cleared before each pass. The baseline runs
+armtwin recognises the common statement shapes and /POS records with hand-written patterns (tp/fastpath.py:
+patterns, and statement frames around expressions read by a small automaton; parse._fast_record; lark parses a
+recognised line's tree only when it is used), parses every other shape once with lark, and reads each distinct
+line once; every cache is cleared before each pass (parse.clear_caches, inside the timed pass). The baseline runs
 lark's LALR parser of the same grammar on every instruction and record of the same files in the same run.
 Target: at least 10 MB/s of parsing. Wall and CPU time are both reported (best of repeats): on a loaded machine
 the CPU time of this process and the ratio to lark alone are the numbers that do not depend on the load.

@@ -2,7 +2,8 @@
 
 A shape is an instruction with its numbers replaced by 0, its strings by '' and its comments by ':'
 (tp/parse.py). `kind_of(shape)` returns the grammar.lark rule of a shape that one of the patterns below
-matches, else None: then lark parses the shape as before. Each pattern accepts a subset of what the grammar
+matches, or that `framed_kind` reads as a statement frame (IF, WAIT, FOR, an assignment) around expressions
+checked by `is_expression`, else None: then lark parses the shape as before. Each pattern accepts a subset of what the grammar
 accepts (tests/test_tp_parse_speed.py checks every match against lark), so a recognised line is a valid
 statement; its tree is parsed from the grammar only when the checker or the virtual controller asks for it.
 """
