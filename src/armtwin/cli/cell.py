@@ -69,7 +69,7 @@ def cell_place(
     step: float = typer.Option(100.0, "--step", help="grid step of the base position, mm"),
     yaw: float = typer.Option(20.0, "--yaw", help="search the base's yaw within ± this many degrees"),
     yaw_step: float = typer.Option(10.0, "--yaw-step", help="grid step of the yaw, degrees"),
-    refine: int = typer.Option(3, "--refine", help="how many of the best stand-in bases to plan the cycle at (1-50)"),
+    refine: int = typer.Option(4, "--refine", help="how many of the best stand-in bases to plan the cycle at (1-50)"),
     plot: Optional[Path] = typer.Option(None, "--plot", help="folder for the reachability/manipulability map PNG"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object (full double precision)"),
 ):

@@ -181,7 +181,8 @@ def _placement_section(result, folder: Path) -> str:
             + table(["base", "X mm", "Y mm", "yaw deg", "planned cycle s", "hot transfer s", "stand-in s",
                      "min manipulability", "min clearance mm"], rows)
             + f"<p>{len(study.candidates)} candidate bases within ±400 mm and ±20° of the file's on the stand-in "
-              f"(synchronised joint moves), the {len(study.refined)} best of them and the file's on the planned "
+              f"(synchronised joint moves), the {len(study.refined) - study.current.refined} best of them and the "
+              "file's on the planned "
               "cycle: the hot transfer as `plan transfer` plans it and every other move of the tour, time-optimal "
               "under the joint, torque and charge limits and collision-free (cell/placement.py, "
               "`armtwin cell place`).</p>")
