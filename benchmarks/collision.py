@@ -2,7 +2,8 @@
 run: computeCollisions (stop at the first hit) and computeDistances on the raw meshes, per configuration, in a
 Python loop (how a caller uses them), against armtwin's compiled sphere screen in batch and armtwin's exact
 distances (the same minimum, pruned pair by pair with the sphere bounds). The screen is timed on all cores
-(numba prange) and on one.
+(numba prange) and on one, in wall time and, on one core, in this thread's CPU time (robust to a loaded machine;
+pinocchio's loop is timed the same way for the ratio).
 
 Targets (issue 10): robot-vs-cell checks with the approximate model >= 1,000,000 configurations/s in batch and
 >= 14x pinocchio on the meshes; clearances >= 100x faster than computeDistances on the raw meshes.
@@ -25,11 +26,22 @@ from armtwin.cell.spheres import sphere_clearance
 from armtwin.conventions import pendant_to_serial
 
 
-def per_config(fn, J) -> float:
-    t0 = time.perf_counter()
+def per_config(fn, J, clock=time.perf_counter) -> float:
+    t0 = clock()
     for row in J:
         fn(row)
-    return (time.perf_counter() - t0) / len(J)
+    return (clock() - t0) / len(J)
+
+
+def best_cpu_time(fn, repeats: int) -> float:
+    """Smallest CPU time (s) of this thread over `repeats` calls: the cost on one core, whatever else the
+    machine runs (wall time on a loaded machine measures the scheduler as well)."""
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.thread_time()
+        fn()
+        best = min(best, time.thread_time() - t0)
+    return best
 
 
 def main() -> None:
@@ -55,6 +67,11 @@ def main() -> None:
         sphere_clearance(world.spheres, big[:1000], stop_below=world.clearance, parallel=False)
         one_core = best_time(lambda: sphere_clearance(world.spheres, big, stop_below=world.clearance, parallel=False),
                              args.repeats) / len(big)
+        one_core_cpu = best_cpu_time(lambda: sphere_clearance(world.spheres, big, stop_below=world.clearance,
+                                                              parallel=False), args.repeats) / len(big)
+        pin_collide_cpu = min(per_config(lambda q: pin.computeCollisions(world.pin_model, data.data, world.geom,
+                                                                         data.gdata, q, True), Q, time.thread_time)
+                              for _ in range(args.repeats))
         clearance = best_time(lambda: sphere_clearance(world.spheres, big), args.repeats) / len(big)
         exact = per_config(lambda row: compute_distances(world, data, row), J[: max(10, args.n // 4)])
         result.update({
@@ -64,6 +81,10 @@ def main() -> None:
             f"{label}_armtwin_sphere_screen_configs_per_s": 1.0 / screen,
             f"{label}_armtwin_sphere_screen_configs_per_s_one_core": 1.0 / one_core,
             f"{label}_screen_speedup_vs_computeCollisions_one_core": pin_collide / one_core,
+            f"{label}_pinocchio_computeCollisions_cpu_us": pin_collide_cpu * 1e6,
+            f"{label}_armtwin_sphere_screen_cpu_us_one_core": one_core_cpu * 1e6,
+            f"{label}_armtwin_sphere_screen_configs_per_cpu_s": 1.0 / one_core_cpu,
+            f"{label}_screen_speedup_vs_computeCollisions_cpu": pin_collide_cpu / one_core_cpu,
             f"{label}_screen_speedup_vs_computeCollisions": pin_collide / screen,
             f"{label}_pinocchio_computeDistances_us": pin_distance * 1e6,
             f"{label}_armtwin_sphere_clearance_us": clearance * 1e6,

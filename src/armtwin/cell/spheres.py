@@ -119,7 +119,7 @@ class SphereModel:
     def args(self) -> tuple:
         """The arrays in the order the kernels take them."""
         return (self.origins, self.axes, self.world_height, self.node, self.child, self.root, self.body_link,
-                self.obstacle_kind, self.obstacle_rows, self.obstacle_size, self.pairs)
+                self.obstacle_kind, self.obstacle_rows, self.obstacle_size, self.pairs, self.reach)
 
 
 def thin_points(points: np.ndarray, voxel: float) -> np.ndarray:
@@ -460,27 +460,49 @@ def _cell_distance(M, node, child, root_a, kind, size, bound, first, stack):
     return best
 
 
+@numba.njit(cache=True, inline="always")
+def _suffix_distance(T, link, radius, T_obstacle, kind, size):
+    """Distance from an obstacle to the sphere about link `link`'s origin of radius ρ (reach of the joint that
+    turns that link), which holds every body on that link and beyond whatever the later joints do."""
+    px, py, pz = T[link, 3], T[link, 7], T[link, 11]
+    x = T_obstacle[0] * px + T_obstacle[1] * py + T_obstacle[2] * pz + T_obstacle[3]
+    y = T_obstacle[4] * px + T_obstacle[5] * py + T_obstacle[6] * pz + T_obstacle[7]
+    z = T_obstacle[8] * px + T_obstacle[9] * py + T_obstacle[10] * pz + T_obstacle[11]
+    return _shape_distance(kind, size, x, y, z) - radius
+
+
 @numba.njit(cache=True)
 def _clearance_one(J, origins, axes, world_height, node, child, root, body_link, obstacle_kind, T_obstacle_world,
-                   obstacle_size, pairs, bound, screen, T, M, stack, per_pair):
+                   obstacle_size, pairs, reach, bound, screen, T, M, stack, per_pair):
     """Smallest signed distance over the pairs below `bound` and the pair that has it (branch and bound down
     the sphere trees, every pair searched no farther than the best so far; `bound` and pair −1 when nothing
-    is nearer). With `screen` it is a yes/no test: it returns at the first pair of leaves closer than `bound`
+    is nearer). An obstacle's pairs are culled from the first link whose suffix sphere (_suffix_distance) is
+    no nearer than that: the bodies on it and beyond need no tree. With `screen` it is a yes/no test: it returns at the first pair of leaves closer than `bound`
     (a value below it, not the minimum). When `per_pair` has a row per pair, each pair is searched on its
     own, no farther than `bound`, and its distance written there."""
     _link_frames(J, origins, axes, world_height, T)
     n_arm = body_link.shape[0]
     each = per_pair.shape[0] == pairs.shape[0]
     best, best_pair = bound, -1
+    culled, culled_from = -1, 7
     for k in range(pairs.shape[0]):
         a, b = pairs[k, 0], pairs[k, 1]
+        limit = bound if each else best
         if b < n_arm:
             _relative(T[body_link[a]], T[body_link[b]], M)
-            d = _self_distance(M, node, child, root[a], root[b], bound if each else best, screen and not each, stack)
+            d = _self_distance(M, node, child, root[a], root[b], limit, screen and not each, stack)
         else:
-            _compose(T_obstacle_world[b - n_arm], T[body_link[a]], M)
-            d = _cell_distance(M, node, child, root[a], obstacle_kind[b - n_arm], obstacle_size[b - n_arm],
-                               bound if each else best, screen and not each, stack)
+            o, link = b - n_arm, body_link[a]
+            if o != culled:
+                culled, culled_from = o, 7
+            if link >= culled_from or (link >= 1 and _suffix_distance(T, link, reach[link - 1], T_obstacle_world[o],
+                                                                      obstacle_kind[o], obstacle_size[o]) >= limit):
+                culled_from = min(culled_from, link)
+                d = limit
+            else:
+                _compose(T_obstacle_world[o], T[link], M)
+                d = _cell_distance(M, node, child, root[a], obstacle_kind[o], obstacle_size[o], limit,
+                                   screen and not each, stack)
         if each:
             per_pair[k] = d
         if d < best:
@@ -492,7 +514,7 @@ def _clearance_one(J, origins, axes, world_height, node, child, root, body_link,
 
 @numba.njit(cache=True, parallel=True)
 def _clearance_batch(J, origins, axes, world_height, node, child, root, body_link, obstacle_kind, T_obstacle_world,
-                     obstacle_size, pairs, bound, screen, out, pair):
+                     obstacle_size, pairs, reach, bound, screen, out, pair):
     """_clearance_one over the rows of J, in chunks spread over the cores."""
     n = J.shape[0]
     chunk = 1024
@@ -502,20 +524,20 @@ def _clearance_batch(J, origins, axes, world_height, node, child, root, body_lin
         none = np.empty(0)
         for k in range(c * chunk, min(n, (c + 1) * chunk)):
             out[k], pair[k] = _clearance_one(J[k], origins, axes, world_height, node, child, root, body_link,
-                                             obstacle_kind, T_obstacle_world, obstacle_size, pairs, bound, screen,
+                                             obstacle_kind, T_obstacle_world, obstacle_size, pairs, reach, bound, screen,
                                              T, M, stack, none)
 
 
 @numba.njit(cache=True)
 def _clearance_serial(J, origins, axes, world_height, node, child, root, body_link, obstacle_kind, T_obstacle_world,
-                      obstacle_size, pairs, bound, screen, out, pair, per_pair):
+                      obstacle_size, pairs, reach, bound, screen, out, pair, per_pair):
     """_clearance_batch on one thread (small batches, where starting threads costs more than it saves); with a
     (N, P) `per_pair` every pair's distance."""
     T, M = np.empty((7, 12)), np.empty(12)
     stack = np.empty(2 * STACK, dtype=np.int64)
     for k in range(J.shape[0]):
         out[k], pair[k] = _clearance_one(J[k], origins, axes, world_height, node, child, root, body_link,
-                                         obstacle_kind, T_obstacle_world, obstacle_size, pairs, bound, screen, T, M,
+                                         obstacle_kind, T_obstacle_world, obstacle_size, pairs, reach, bound, screen, T, M,
                                          stack, per_pair[k])
 
 
@@ -636,7 +658,7 @@ def _advance(J_a, J_b, pair_reach, margin, max_steps, origins, axes, world_heigh
 
 @numba.njit(cache=True)
 def _first_clear_via(J_a, J_b, vias, pair_reach, margin, max_steps, origins, axes, world_height, node, child, root,
-                     body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs):
+                     body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs, reach):
     """Index of the first via v with J_a → v → J_b clear (conservative advancement), −1 when none is."""
     T, M, J = np.empty((7, 12)), np.empty(12), np.empty(6)
     stack = np.empty(2 * STACK, dtype=np.int64)
@@ -686,8 +708,8 @@ def _point_at(path, n, cum, s, out):
 
 
 @numba.njit(cache=True)
-def _shortcut(path, picks, patience, reach, pair_reach, margin, max_steps, origins, axes, world_height, node, child,
-              root, body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs):
+def _shortcut(path, picks, patience, pair_reach, margin, max_steps, origins, axes, world_height, node, child, root,
+              body_link, obstacle_kind, T_obstacle_world, obstacle_size, pairs, reach):
     """Random shortcuts (Geraerts & Overmars 2007): for each row (a, b) of `picks` (uniform in [0, 1)), the
     points at δ-lengths a·L and b·L along the path are joined straight when conservative advancement clears
     the segment; stops after `patience` refusals in a row. Returns the new path's rows."""
@@ -747,12 +769,12 @@ def shortcut_path(model: SphereModel, path, picks, margin: float, patience: int)
     """`_shortcut` on the model: the path (K, 6) shortened by the straight joins in `picks` (R, 2) that keep
     `margin` on the spheres."""
     return _shortcut(np.ascontiguousarray(path, dtype=float), np.ascontiguousarray(picks, dtype=float),
-                     int(patience), model.reach, model.pair_reach, float(margin), MAX_ADVANCE_STEPS, *model.args())
+                     int(patience), model.pair_reach, float(margin), MAX_ADVANCE_STEPS, *model.args())
 
 
 @numba.njit(cache=True)
 def _screen_path(J, cum, threshold, cap, origins, axes, world_height, node, child, root, body_link, obstacle_kind,
-                 T_obstacle_world, obstacle_size, pairs, lower, pair, measured):
+                 T_obstacle_world, obstacle_size, pairs, reach, lower, pair, measured):
     """Lower bounds of the sphere clearance at every sample of a path (J (N, 6), cum (N,) its δ-length): a
     sample is measured (searched no farther than `cap`), and the samples after it that lie within d − threshold
     of it are given d − (their δ-distance) ≥ threshold unmeasured (no pair's distance changes faster than δ)."""
@@ -763,7 +785,7 @@ def _screen_path(J, cum, threshold, cap, origins, axes, world_height, node, chil
     k = 0
     while k < n:
         d, pair[k] = _clearance_one(J[k], origins, axes, world_height, node, child, root, body_link, obstacle_kind,
-                                    T_obstacle_world, obstacle_size, pairs, cap, False, T, M, stack, none)
+                                    T_obstacle_world, obstacle_size, pairs, reach, cap, False, T, M, stack, none)
         lower[k], measured[k] = d, True
         j = k + 1
         while j < n and cum[j] - cum[k] <= d - threshold:
