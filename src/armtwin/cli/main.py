@@ -509,7 +509,7 @@ def plan_joint(
     elif profile == "jerk":
         traj = jerk_limited(model, J0, J1, speed_scale=speed / 100.0)
     else:
-        traj = time_optimal(dyn, np.vstack([J0, J1]), MotionBounds(speed_scale=speed / 100.0))
+        traj = time_optimal(dyn, np.vstack([J0, J1]), MotionBounds(speed_scale=speed / 100.0, payload_accel=limit))
     _print_motion(f"{model.title}: {profile} joint move at {speed:g} %", feasibility(dyn, traj, limit),
                   judge(dyn, traj, limit), as_json)
 

@@ -28,9 +28,10 @@ from armtwin.kinematics.elementary import sin_cos
 
 _PACKAGE = Path(__file__).resolve().parents[1]
 #: The modules whose compiled functions call into one another (this one, the plant and loop, the control laws,
-#: the time-optimal planner's constraints).
+#: the time-optimal planner's constraints, and the kinematics kernels with their elementary and streaming
+#: helpers).
 _COMPILED_SOURCES = ("dynamics/compiled.py", "dynamics/calls.py", "simulation/*.py", "control/*.py",
-                     "kinematics/elementary.py", "jit.py", "trajectory/topp_constraints.py")
+                     "kinematics/*.py", "jit.py", "trajectory/topp_constraints.py")
 
 
 def forget_stale_cache(package: Path = _PACKAGE) -> bool:
