@@ -19,7 +19,7 @@ import time
 
 import pinocchio as pin
 from cell_problem import problem, random_joints
-from common import best_time, print_table
+from common import best_cpu_time, best_time, print_table
 
 from armtwin.cell.collision import compute_distances
 from armtwin.cell.spheres import sphere_clearance
@@ -31,17 +31,6 @@ def per_config(fn, J, clock=time.perf_counter) -> float:
     for row in J:
         fn(row)
     return (clock() - t0) / len(J)
-
-
-def best_cpu_time(fn, repeats: int) -> float:
-    """Smallest CPU time (s) of this thread over `repeats` calls: the cost on one core, whatever else the
-    machine runs (wall time on a loaded machine measures the scheduler as well)."""
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.thread_time()
-        fn()
-        best = min(best, time.thread_time() - t0)
-    return best
 
 
 def main() -> None:
@@ -68,7 +57,7 @@ def main() -> None:
         one_core = best_time(lambda: sphere_clearance(world.spheres, big, stop_below=world.clearance, parallel=False),
                              args.repeats) / len(big)
         one_core_cpu = best_cpu_time(lambda: sphere_clearance(world.spheres, big, stop_below=world.clearance,
-                                                              parallel=False), args.repeats) / len(big)
+                                                              parallel=False), args.repeats, time.thread_time) / len(big)
         pin_collide_cpu = min(per_config(lambda q: pin.computeCollisions(world.pin_model, data.data, world.geom,
                                                                          data.gdata, q, True), Q, time.thread_time)
                               for _ in range(args.repeats))

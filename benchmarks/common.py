@@ -17,14 +17,15 @@ def best_time(fn, repeats: int) -> float:
     return best
 
 
-def best_cpu_time(fn, repeats: int) -> float:
-    """Smallest CPU time (s) of this process over `repeats` calls: on a shared machine a call of a few ms is
-    interrupted more often the longer it runs, which the wall time counts and the CPU time does not."""
+def best_cpu_time(fn, repeats: int, clock=time.process_time) -> float:
+    """Smallest CPU time (s) of this process (or, with clock=time.thread_time, of this thread: the cost on one
+    core) over `repeats` calls: on a shared machine a call of a few ms is interrupted more often the longer it
+    runs, which the wall time counts and the CPU time does not."""
     best = np.inf
     for _ in range(repeats):
-        c0 = time.process_time()
+        c0 = clock()
         fn()
-        best = min(best, time.process_time() - c0)
+        best = min(best, clock() - c0)
     return best
 
 

@@ -21,7 +21,7 @@ import sys
 import time
 from pathlib import Path
 
-from common import best_time, print_table
+from common import best_cpu_time, best_time, print_table
 
 from armtwin import load_robot
 from armtwin.cell import load_cell
@@ -62,17 +62,6 @@ def lark_alone(texts):
                 parser.parse(record, start="pos_record")
             except Exception:
                 pass
-
-
-def best_cpu_time(fn, repeats: int) -> float:
-    """Smallest CPU time (s) of this process over `repeats` calls: what the parse costs, whatever else the
-    machine runs (wall time grows with the load of other processes, CPU time much less)."""
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.process_time()
-        fn()
-        best = min(best, time.process_time() - t0)
-    return best
 
 
 def main() -> int:

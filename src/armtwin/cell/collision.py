@@ -327,16 +327,25 @@ def _exact_minimum(model, data, kept, cum, spacing, required, max_exact):
     first = compute_distances(model, data, kept[best_k])
     if first.distance_m > cap or d_approx[best_k] >= cap:
         d_approx, _ = sphere_clearance(model.spheres, kept)
-    lower = d_approx.copy()
-    confirmed = np.zeros(len(kept), dtype=bool)
+    return _confirm(d_approx.copy(), best_k, first, cum, max_exact,
+                    lambda k, bound, best: bound >= best and bound >= required + 0.5 * spacing,
+                    lambda k: compute_distances(model, data, kept[k]))
+
+
+def _confirm(lower, best_k, first, cum, max_exact, settled, measure):
+    """The meshes' refinement both checks share: starting from the exact distance `first` at sample best_k,
+    measure (exactly) the unconfirmed sample of the smallest lower bound until `settled(k, bound, best)` or
+    `max_exact` measurements, raising each sample's bound by the Lipschitz bound |cum_k − cum_j| of the
+    measured one. Returns (best, best_k, pair, lower, confirmed, checks)."""
+    confirmed = np.zeros(len(lower), dtype=bool)
     best, checks, pair = first.distance_m, 1, first.pair
     confirmed[best_k], lower[best_k] = True, first.distance_m
     np.maximum(lower, first.distance_m - np.abs(cum - cum[best_k]), out=lower)
     while checks < max_exact and best > 0.0:
         k = int(np.argmin(np.where(confirmed, np.inf, lower)))
-        if confirmed[k] or (lower[k] >= best and lower[k] >= required + 0.5 * spacing):
+        if confirmed[k] or settled(k, lower[k], best):
             break
-        c = compute_distances(model, data, kept[k])
+        c = measure(k)
         checks += 1
         confirmed[k] = True
         lower[k] = c.distance_m
@@ -363,22 +372,8 @@ def _decision(model, data, kept, cum, spacing, required, max_exact):
         measured[maybe] = True
     best_k = int(np.argmin(np.where(measured, lower, np.inf)))
     first = compute_distances(model, data, kept[best_k])
-    confirmed = np.zeros(len(kept), dtype=bool)
-    best, checks, pair = first.distance_m, 1, first.pair
-    confirmed[best_k], lower[best_k] = True, first.distance_m
-    np.maximum(lower, first.distance_m - np.abs(cum - cum[best_k]), out=lower)
-    while checks < max_exact and best > 0.0:
-        k = int(np.argmin(np.where(confirmed, np.inf, lower)))
-        if confirmed[k] or lower[k] >= threshold:
-            break
-        c = clearance_below(model, data, kept[k], threshold + EXACT_CAP_M)
-        checks += 1
-        confirmed[k] = True
-        lower[k] = c.distance_m
-        if c.distance_m < best:
-            best, best_k, pair = c.distance_m, k, c.pair
-        np.maximum(lower, c.distance_m - np.abs(cum - cum[k]), out=lower)
-    return best, best_k, pair, lower, confirmed, checks
+    return _confirm(lower, best_k, first, cum, max_exact, lambda k, bound, best: bound >= threshold,
+                    lambda k: clearance_below(model, data, kept[k], threshold + EXACT_CAP_M))
 
 
 def segment_clear(model: CollisionModel, J_a: np.ndarray, J_b: np.ndarray, margin: float,

@@ -85,7 +85,7 @@ def _geometry_diagnostics(path: Path, setting: Setting) -> list[dict]:
 
     io = default_io_path() if setting.cell.name == load_cell().name else None
     try:
-        run = run_program(path, setting, io, cycles=1)
+        run = run_program(path, setting, io, cycles=1, exact_minimum=False, with_reference=False)  # verdicts only
     except ArmtwinError as exc:
         return [{"file": str(path), "line": 0, "col": 0, "severity": "warning", "code": "geometry-skipped",
                  "message": f"the motions were not checked against the cell: {exc}"}]
@@ -119,7 +119,7 @@ class Run:
     program: Program
     trace: list
     cycle_time_s: float
-    reference: object
+    reference: object | None  # None when the run was asked for its verdicts only
     log: object | None
     summary: dict
     motions: tuple = ()
@@ -147,7 +147,8 @@ def joint_timeline(motions, duration: float, J0, rate_hz: float = 1000.0):
 
 def run_program(path: Path, setting: Setting, io_path: Path | None = None, mode: str = "kinematic",
                 controller: str = "workspace", cycles: int = 1, wait_timeout: float = 60.0,
-                breakpoints: tuple[int, ...] = (), max_time: float = 3600.0, geometry: bool = True) -> Run:
+                breakpoints: tuple[int, ...] = (), max_time: float = 3600.0, geometry: bool = True,
+                exact_minimum: bool = True, with_reference: bool = True) -> Run:
     """Run a program on the virtual controller in `setting` (its robot model, frames and cell); in dynamic mode
     the cycle is then simulated closed-loop, the plant and the control law's model carrying the cell's
     PAYLOAD[n] schedule from when the program selects it (before that, the tool and the cell's charge; an
@@ -156,7 +157,8 @@ def run_program(path: Path, setting: Setting, io_path: Path | None = None, mode:
     numbers of the main program; `max_time` caps the simulated time. With `geometry` (and a cell that has some)
     every motion is judged against the cell: at the first line that collides, passes closer than the clearance
     or lets a station act with the arm in its zone, the run stops (summary "stopped_by_cell"; every finding in
-    "collisions")."""
+    "collisions"); `exact_minimum` False measures only what the verdicts need (cell/collision.py), and
+    `with_reference` False leaves out the joint reference of a kinematic run (Run.reference None)."""
     from armtwin.cell.cell_io import load_cell_io, replay
     from armtwin.cell.verdicts import motion_clearances, motion_verdicts, zone_verdicts
     from armtwin.control import CONTROLLERS, second_order_gains
@@ -181,7 +183,8 @@ def run_program(path: Path, setting: Setting, io_path: Path | None = None, mode:
     trace = vc.run(cycles=cycles, max_time=max_time)
     activities, events = replay(trace, cell_io) if cell_io is not None else ([], [])
     judged = geometry and cell is not None and has_geometry(cell)
-    clearances = motion_clearances(cell, robot, robot.tool(cell.tool), trace, vc.motions, cell_io, events) if judged else ()
+    clearances = (motion_clearances(cell, robot, robot.tool(cell.tool), trace, vc.motions, cell_io, events,
+                                    exact_minimum) if judged else ())
     verdicts = motion_verdicts(cell, clearances) + zone_verdicts(cell, robot, trace, vc.motions, J0) if judged else []
     if verdicts:
         stop = min(verdicts, key=lambda v: v.t_s)
@@ -190,7 +193,7 @@ def run_program(path: Path, setting: Setting, io_path: Path | None = None, mode:
         trace = trace[:last + 1]
     tool = frames.utools[frames.utool]
     t, J, J_dot, J_ddot = joint_timeline(vc.motions, max(vc.time, 0.01), J0)  # a few samples when no time passes
-    reference = joint_reference(robot, tool, t, J, J_dot, J_ddot)
+    reference = joint_reference(robot, tool, t, J, J_dot, J_ddot) if with_reference or mode == "dynamic" else None
     summary = {"program": program.name, "setting": setting.description, "notes": vc.notes,
                "cycle_time_s": vc.time, "mode": mode,
                "motion_time_s": float(sum(traj.duration for _, traj in vc.motions)),

@@ -95,9 +95,10 @@ def station_states(cell: Cell, io: CellIO, events: list[Event], t: float) -> tup
 
 
 def motion_clearances(cell: Cell, robot: RobotModel, tool: Tool | None, trace, motions, io: CellIO,
-                      events: list[Event]) -> tuple[MotionClearance, ...]:
+                      events: list[Event], exact_minimum: bool = True) -> tuple[MotionClearance, ...]:
     """Every motion's clearance (cell/collision.py's path_clearance: spheres screen at a spacing bound, meshes
-    confirm) in the collision world of the stations' states at the motion's middle."""
+    confirm) in the collision world of the stations' states at the motion's middle; without `exact_minimum`,
+    the decision only (the same verdicts, the minimum not proven the smallest)."""
     worlds: dict = {}
     lines = [e for e in trace if e.kind.startswith("motion") and e.end > e.start]
     out = []
@@ -107,7 +108,7 @@ def motion_clearances(cell: Cell, robot: RobotModel, tool: Tool | None, trace, m
             world = build_collision_model(robot, tool, cell.geometry, dict(states), charge=holding)
             worlds[states, holding] = (world, world.create_data())
         world, data = worlds[states, holding]
-        c = path_clearance(world, data, traj.J, t=traj.t + start)
+        c = path_clearance(world, data, traj.J, t=traj.t + start, exact_minimum=exact_minimum)
         t_hit = float(c.t_s) if c.t_s is not None else start
         entry = next((e for e in lines if e.start - 1e-9 <= t_hit <= e.end + 1e-9),
                      min(trace, key=lambda e: abs(e.start - start)))

@@ -63,10 +63,11 @@ _PLACEHOLDER = re.compile(r"\.\.\.|\bConstant\b")
 
 @lru_cache(maxsize=1)
 def grammar() -> Lark:
-    """The LALR parser of grammar.lark (statements and /POS records)."""
+    """The LALR parser of grammar.lark (statements and /POS records); lark keeps its analysis of the grammar in
+    a file of the temporary folder, keyed by the grammar's hash, so later runs load it instead of building it."""
     text = (resources.files("armtwin") / "tp" / "grammar.lark").read_text(encoding="utf-8")
     return Lark(text, start=["statement", "pos_record"], parser="lalr", lexer="contextual",
-                keep_all_tokens=True, cache=False)
+                keep_all_tokens=True, cache=True)
 
 
 #: Spans of an instruction that are single tokens and may hold white space or vary between lines of one
