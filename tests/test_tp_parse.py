@@ -2,6 +2,7 @@
 /POS record parsed by lark), down to the typed instructions, and its errors name the file, line and column."""
 
 from dataclasses import fields
+from pathlib import Path
 
 import pytest
 
@@ -12,7 +13,10 @@ from armtwin.tp.ast import Instruction
 
 from conftest import shared_path
 
-CORPUS = sorted(shared_path("corpus", "tp").glob("*/*.LS"))
+
+def corpus() -> list[Path]:
+    """The corpus's programs (the test skips without the reference data)."""
+    return sorted(shared_path("corpus", "tp").glob("*/*.LS"))
 
 
 def _everything(ins: Instruction) -> tuple:
@@ -22,7 +26,7 @@ def _everything(ins: Instruction) -> tuple:
 
 def _parse_all() -> dict:
     out = {}
-    for path in CORPUS:
+    for path in corpus():
         try:
             out[path] = P.parse_file(path)
         except ParseError as exc:
@@ -49,7 +53,7 @@ def both():
 def test_fast_paths_read_every_corpus_program_as_the_grammar_alone(both):
     fast, grammar_only = both
     programs = instructions_read = records = 0
-    for path in CORPUS:
+    for path in corpus():
         a, b = fast[path], grammar_only[path]
         assert type(a) is type(b), path
         if isinstance(a, str):  # refused: for the same reason, at the same place
@@ -73,7 +77,7 @@ def test_fast_paths_read_every_corpus_program_as_the_grammar_alone(both):
 def test_every_corpus_record_goes_the_fast_way():
     """The common /POS record is read without the grammar: lark is not where the time goes."""
     P.clear_caches()
-    for path in CORPUS:
+    for path in corpus():
         try:
             P.parse_file(path)
         except ParseError:

@@ -10,7 +10,9 @@ language than English are refused with a clear error.
 
 from __future__ import annotations
 
+import gc
 import re
+from contextlib import contextmanager
 from functools import lru_cache, partial
 from importlib import resources
 from pathlib import Path
@@ -229,8 +231,27 @@ def parse_file(path: str | Path) -> Program:
     return parse_text(data.decode("latin-1"), str(path))
 
 
+@contextmanager
+def _no_cycle_collection():
+    """Python's cyclic garbage collector held off while a program is built: a parse makes thousands of small
+    objects and no reference cycles, and each collection the allocations trigger walks every object the
+    process holds (a loaded robot and cell, numba's types). Restored on leaving, whatever happens."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
 def parse_text(text: str, source: str = "<tp>") -> Program:
     """Parse the text of a TP program."""
+    with _no_cycle_collection():
+        return _parse_text(text, source)
+
+
+def _parse_text(text: str, source: str) -> Program:
     crlf = 2 * text.count("\r\n") > text.count("\n")  # the line ending most lines use
     text_lf = text.replace("\r\n", "\n").replace("\r", "\n")
     lines = text_lf.split("\n")
