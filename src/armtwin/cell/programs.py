@@ -161,12 +161,7 @@ def run_program(path: Path, setting: Setting, io_path: Path | None = None, mode:
     `with_reference` False leaves out the joint reference of a kinematic run (Run.reference None)."""
     from armtwin.cell.cell_io import load_cell_io, replay
     from armtwin.cell.verdicts import motion_clearances, motion_verdicts, zone_verdicts
-    from armtwin.control import CONTROLLERS, second_order_gains
-    from armtwin.dynamics import Payload, build_dynamics
     from armtwin.errors import InputError
-    from armtwin.simulation import joint_reference, metrics
-    from armtwin.cell.payloads import plant_changes
-    from armtwin.simulation.schedule import simulate_changes
     from armtwin.tp.interpreter import IOScript, VirtualController
 
     if mode not in ("kinematic", "dynamic"):
@@ -193,7 +188,11 @@ def run_program(path: Path, setting: Setting, io_path: Path | None = None, mode:
         trace = trace[:last + 1]
     tool = frames.utools[frames.utool]
     t, J, J_dot, J_ddot = joint_timeline(vc.motions, max(vc.time, 0.01), J0)  # a few samples when no time passes
-    reference = joint_reference(robot, tool, t, J, J_dot, J_ddot) if with_reference or mode == "dynamic" else None
+    reference = None
+    if with_reference or mode == "dynamic":
+        from armtwin.simulation import joint_reference
+
+        reference = joint_reference(robot, tool, t, J, J_dot, J_ddot)
     summary = {"program": program.name, "setting": setting.description, "notes": vc.notes,
                "cycle_time_s": vc.time, "mode": mode,
                "motion_time_s": float(sum(traj.duration for _, traj in vc.motions)),
@@ -213,6 +212,12 @@ def run_program(path: Path, setting: Setting, io_path: Path | None = None, mode:
         summary["stopped_by_cell"] = min(verdicts, key=lambda v: v.t_s).as_dict() if verdicts else None
     log = plant = None
     if mode == "dynamic":
+        from armtwin.cell.payloads import plant_changes
+        from armtwin.control import CONTROLLERS, second_order_gains
+        from armtwin.dynamics import Payload, build_dynamics
+        from armtwin.simulation import metrics
+        from armtwin.simulation.schedule import simulate_changes
+
         if controller not in CONTROLLERS:
             raise InputError(f"unknown controller {controller!r}; choose from {', '.join(CONTROLLERS)}")
         plant = build_dynamics(robot, tool, Payload.at_tcp(cell.charge_kg if cell is not None else 0.0, tool))

@@ -21,7 +21,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import erfcx
 
 from armtwin.errors import InputError
 
@@ -256,7 +255,10 @@ def cool(model: ThermalModel, exposure: Exposure, dt: float = 0.05) -> Cooling:
 def surface_temperature(model: ThermalModel, t_s, h_W_m2K):
     """Skin temperature (K) of a semi-infinite solid, initially at the oven temperature, under convection to the
     air with the running mean of h: (T_s - T_i)/(T_∞ - T_i) = 1 - exp(β²) erfc(β), β = h √(α t) / k
-    (Incropera eq. 5.60 at x = 0)."""
+    (Incropera eq. 5.60 at x = 0). scipy.special is imported here, not with the module: loading a cell file
+    needs none of it."""
+    from scipy.special import erfcx
+
     t = np.asarray(t_s, dtype=float)
     h = np.asarray(h_W_m2K, dtype=float)
     dt = np.diff(t, prepend=t[0])

@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from armtwin.dynamics import DynamicsModel
 from armtwin.dynamics.compiled import Buffers, CompiledModel
@@ -121,6 +120,8 @@ def spline_path(waypoints, path_parameter=None) -> tuple[CubicSpline, np.ndarray
     knots = np.asarray(path_parameter, dtype=float)
     if knots.shape != (len(waypoints),) or not np.all(np.isfinite(knots)) or np.any(np.diff(knots) <= 0):
         raise InputError(f"the path parameter must be {len(waypoints)} finite, strictly increasing values")
+    from scipy.interpolate import CubicSpline  # on use: at import it would add 0.2 s to every CLI call
+
     return CubicSpline(knots, waypoints), knots
 
 
