@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import heapq
 import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 from armtwin.cell.stations import Signal, StationRule, station_rules
 from armtwin.errors import InputError
+from armtwin.tp.io_script import parse_signal, read_script
 
 _SET = re.compile(r"^([A-Z]+)\[(\d+)(?::[^\]]*)?\]=(ON|OFF)$")
 #: The [signals] table of the I/O script: the signals the charge's cooling and the line model are timed by.
@@ -55,15 +55,8 @@ class CellIO:
         return IOScript(dict(self.initial), tuple(IORule(r.when, r.then, r.after_s) for r in self.rules))
 
 
-def _signal(text, where: str) -> Signal:
-    m = re.match(r"^\s*([A-Z]+)\[(\d+)\]\s*=\s*(ON|OFF)\s*$", str(text))
-    if not m:
-        raise InputError(f"{where}: {text!r} is not a signal like DI[100]=ON")
-    return m.group(1), int(m.group(2)), 1.0 if m.group(3) == "ON" else 0.0
-
-
 def _port(text, where: str) -> tuple[str, int]:
-    port, index, _ = _signal(f"{text}=ON", where)
+    port, index, _ = parse_signal(f"{text}=ON", where)
     return port, index
 
 
@@ -73,37 +66,18 @@ def load_cell_io(cell, path: Path | None) -> CellIO:
     driven = {rule.then[:2]: s.name for s in cell.stations for rule in station_rules(s)}
     if path is None:
         return CellIO({}, stations, {}, cell.source)
-    try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise InputError(f"{path}: cannot read the I/O script: {exc}") from None
-    initial = {}
-    for key, value in data.get("initial", {}).items():
-        port, index, v = _signal(f"{key}={value}", f"{path}: initial")
-        initial[port, index] = v
-    rules = []
-    for k, rule in enumerate(data.get("rule", [])):
-        where = f"{path}: rule {k + 1}"
-        if not isinstance(rule, dict) or "when" not in rule or "then" not in rule:
-            raise InputError(f"{where}: needs 'when' and 'then'")
-        if ("station" in rule) != ("activity" in rule):
-            raise InputError(f"{where}: a station rule needs both 'station' and 'activity'")
-        after = rule.get("after_s", 0.0)
-        if isinstance(after, bool) or not isinstance(after, (int, float)) or after < 0:
-            raise InputError(f"{where}: after_s must be a number of seconds >= 0")
-        then = _signal(rule["then"], where)
-        if then[:2] in driven:
-            raise InputError(f"{where}: sets {then[0]}[{then[1]}], which the station {driven[then[:2]]} of "
-                             f"{cell.source} drives; its rules and timing are the cell file's [[station]] "
-                             "(remove the rule, or the signal from the station)")
-        rules.append(StationRule(_signal(rule["when"], where), then, float(after), rule.get("station"),
-                                 rule.get("activity")))
-    table = data.get("signals", {})
-    unknown = set(table) - set(SIGNALS)
+    script = read_script(path)
+    for k, rule in enumerate(script.rules):
+        if rule.then[:2] in driven:
+            raise InputError(f"{path}: rule {k + 1}: sets {rule.then[0]}[{rule.then[1]}], which the station "
+                             f"{driven[rule.then[:2]]} of {cell.source} drives; its rules and timing are the cell "
+                             "file's [[station]] (remove the rule, or the signal from the station)")
+    rules = tuple(StationRule(r.when, r.then, r.after_s, r.station, r.activity) for r in script.rules)
+    unknown = set(script.signals) - set(SIGNALS)
     if unknown:
         raise InputError(f"{path}: signals: unknown name(s) {', '.join(sorted(unknown))} (known: {', '.join(SIGNALS)})")
-    signals = {key: _port(value, f"{path}: signals.{key}") for key, value in table.items()}
-    return CellIO(initial, stations + tuple(rules), signals, str(path))
+    signals = {key: _port(value, f"{path}: signals.{key}") for key, value in script.signals.items()}
+    return CellIO(script.initial, stations + rules, signals, str(path))
 
 
 Event = tuple[float, Signal, StationRule | None]

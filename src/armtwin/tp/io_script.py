@@ -25,7 +25,7 @@ _SIGNAL = re.compile(r"^\s*([A-Z]+)\[(\d+)\]\s*=\s*(ON|OFF|-?\d+(?:\.\d+)?)\s*$"
 PORTS = ("DI", "DO", "RI", "RO", "UI", "UO", "SI", "SO", "GI", "GO", "AI", "AO", "WI", "WO", "F", "M")
 
 
-def _signal(text: str, where: str) -> tuple[str, int, float]:
+def parse_signal(text: str, where: str) -> tuple[str, int, float]:
     m = _SIGNAL.match(text)
     if not m:
         raise InputError(f"{where}: {text!r} is not a signal assignment like DI[100]=ON or GI[3]=7")
@@ -56,26 +56,62 @@ class IOScript:
     @classmethod
     def load(cls, path: str | Path) -> "IOScript":
         """Read an I/O script file; a bad entry raises InputError naming the file, the entry and what was expected."""
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-            raise InputError(f"{path}: cannot read the I/O script: {exc}") from None
-        unknown = set(data) - {"initial", "rule", "signals"}
-        if unknown:
-            raise InputError(f"{path}: unknown table(s) {', '.join(sorted(unknown))}; an I/O script has [initial], "
-                             "[[rule]] and [signals] (the cell's named signals, read by armtwin.cell.cycle)")
-        initial = {}
-        for key, value in data.get("initial", {}).items():
-            port, index, v = _signal(f"{key}={value}", f"{path}: initial")
-            initial[port, index] = v
-        rules = []
-        for k, rule in enumerate(data.get("rule", [])):
-            where = f"{path}: rule {k + 1}"
-            if not isinstance(rule, dict) or "when" not in rule or "then" not in rule:
-                raise InputError(f"{where}: needs 'when' and 'then'")
-            after = rule.get("after_s", 0.0)
-            if not isinstance(after, (int, float)) or after < 0:
-                raise InputError(f"{where}: after_s must be a number of seconds >= 0")
-            rules.append(IORule(_signal(rule["when"], where), _signal(rule["then"], where), float(after)))
-        return cls(initial, tuple(rules))
+        script = read_script(path)
+        return cls(script.initial, tuple(IORule(r.when, r.then, r.after_s) for r in script.rules))
+
+
+@dataclass(frozen=True)
+class ScriptRule:
+    """One [[rule]] as written: its signals, its delay (s), and the station activity it stands for (cell files'
+    Gantt bars; None in a plain script)."""
+
+    when: tuple[str, int, float]
+    then: tuple[str, int, float]
+    after_s: float
+    station: str | None = None
+    activity: str | None = None
+
+
+@dataclass(frozen=True)
+class Script:
+    """An I/O script file's tables, checked: [initial] states, [[rule]]s and the [signals] names (raw; the
+    cell's reader knows which names exist)."""
+
+    initial: dict[tuple[str, int], float]
+    rules: tuple[ScriptRule, ...]
+    signals: dict
+    source: str
+
+
+def read_script(path: str | Path) -> Script:
+    """The tables of the I/O script at `path`; a bad entry raises InputError naming the file, the entry and what
+    was expected."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise InputError(f"{path}: cannot read the I/O script: {exc}") from None
+    unknown = set(data) - {"initial", "rule", "signals"}
+    if unknown:
+        raise InputError(f"{path}: unknown table(s) {', '.join(sorted(unknown))}; an I/O script has [initial], "
+                         "[[rule]] and [signals] (the cell's named signals, read by armtwin.cell.cycle)")
+    initial = {}
+    for key, value in data.get("initial", {}).items():
+        port, index, v = parse_signal(f"{key}={value}", f"{path}: initial")
+        initial[port, index] = v
+    rules = []
+    for k, rule in enumerate(data.get("rule", [])):
+        where = f"{path}: rule {k + 1}"
+        if not isinstance(rule, dict) or "when" not in rule or "then" not in rule:
+            raise InputError(f"{where}: needs 'when' and 'then'")
+        if ("station" in rule) != ("activity" in rule):
+            raise InputError(f"{where}: a station rule needs both 'station' and 'activity'")
+        after = rule.get("after_s", 0.0)
+        if isinstance(after, bool) or not isinstance(after, (int, float)) or after < 0:
+            raise InputError(f"{where}: after_s must be a number of seconds >= 0")
+        rules.append(ScriptRule(parse_signal(str(rule["when"]), where), parse_signal(str(rule["then"]), where), float(after),
+                                rule.get("station"), rule.get("activity")))
+    signals = data.get("signals", {})
+    if not isinstance(signals, dict):
+        raise InputError(f"{path}: signals must be a table of names = \"PORT[n]\"")
+    return Script(initial, tuple(rules), signals, str(path))
