@@ -54,8 +54,8 @@ def _kinematics_of(flat, s, q, with_inertia=True):
 
 
 @inline
-def _serial(D, J, q):
-    """q = D·J."""
+def matvec6(D, J, q):
+    """q = D·J for a 6×6 D (the pendant↔serial joint maps, conventions.py)."""
     for i in range(6):
         acc = 0.0
         for j in range(6):
@@ -64,7 +64,7 @@ def _serial(D, J, q):
 
 
 @inline
-def _transposed(D, x, out):
+def matvec6_transposed(D, x, out):
     """out = Dᵀ·x."""
     for j in range(6):
         acc = 0.0
@@ -79,13 +79,13 @@ def _rnea_pendant(flat, s, J, J_dot, J_ddot, gravity_on, tau):
     D, gravity, mass, armature = flat[_D:_D_INV].reshape((6, 6)), flat[_GRAVITY:_D], flat[_MASS:_COM], \
         flat[_ARMATURE:_GRAVITY]
     q, v, a, t = s[_Q:_V], s[_V:_A], s[_A:_TAU], s[_TAU:_SIZE]
-    _serial(D, J, q)
-    _serial(D, J_dot, v)
-    _serial(D, J_ddot, a)
+    matvec6(D, J, q)
+    matvec6(D, J_dot, v)
+    matvec6(D, J_ddot, a)
     o, z, c, Iw = _kinematics_of(flat, s, q)
     _rnea(gravity, mass, armature, o, z, c, Iw, s[_W:_DW].reshape((6, 3)), s[_DW:_AO].reshape((6, 3)),
           s[_AO:_IA].reshape((6, 3)), v, a, gravity_on, t)
-    _transposed(D, t, tau)
+    matvec6_transposed(D, t, tau)
     return math.isfinite(tau[0] + tau[1] + tau[2] + tau[3] + tau[4] + tau[5])
 
 
@@ -95,7 +95,7 @@ def _gravity_pendant(flat, s, J, tau):
     mass and first moment Σ mᵢ·cᵢ of the bodies j … 6 (the static moment of their weight about joint j)."""
     D, gravity, mass = flat[_D:_D_INV].reshape((6, 6)), flat[_GRAVITY:_D], flat[_MASS:_COM]
     q, t = s[_Q:_V], s[_TAU:_SIZE]
-    _serial(D, J, q)
+    matvec6(D, J, q)
     o, z, c, Iw = _kinematics_of(flat, s, q, False)
     gx, gy, gz = -gravity[0], -gravity[1], -gravity[2]
     m, hx, hy, hz = 0.0, 0.0, 0.0, 0.0
@@ -104,7 +104,7 @@ def _gravity_pendant(flat, s, J, tau):
         hx, hy, hz = hx + mass[j] * c[j, 0], hy + mass[j] * c[j, 1], hz + mass[j] * c[j, 2]
         rx, ry, rz = hx - m * o[j, 0], hy - m * o[j, 1], hz - m * o[j, 2]
         t[j] = z[j, 0] * (ry * gz - rz * gy) + z[j, 1] * (rz * gx - rx * gz) + z[j, 2] * (rx * gy - ry * gx)
-    _transposed(D, t, tau)
+    matvec6_transposed(D, t, tau)
     return math.isfinite(tau[0] + tau[1] + tau[2] + tau[3] + tau[4] + tau[5])
 
 
@@ -113,7 +113,7 @@ def _crba_pendant(flat, s, J, M_J):
     """M_J = Dᵀ·M(D·J)·D into M_J; whether it is finite."""
     D, mass, armature = flat[_D:_D_INV].reshape((6, 6)), flat[_MASS:_COM], flat[_ARMATURE:_GRAVITY]
     q, column, M = s[_Q:_V], s[_V:_A], s[_M:_Q].reshape((6, 6))
-    _serial(D, J, q)
+    matvec6(D, J, q)
     o, z, c, Iw = _kinematics_of(flat, s, q)
     _mass_matrix(mass, armature, z, o, c, Iw, M)
     total = 0.0
@@ -138,13 +138,13 @@ def _aba_pendant(flat, s, J, J_dot, tau, J_ddot):
     D, D_inv, gravity = flat[_D:_D_INV].reshape((6, 6)), flat[_D_INV:_END].reshape((6, 6)), flat[_GRAVITY:_D]
     mass, armature = flat[_MASS:_COM], flat[_ARMATURE:_GRAVITY]
     q, v, a, t = s[_Q:_V], s[_V:_A], s[_A:_TAU], s[_TAU:_SIZE]
-    _serial(D, J, q)
-    _serial(D, J_dot, v)
-    _transposed(D_inv, tau, t)  # τ_q = D⁻ᵀ·τ_J
+    matvec6(D, J, q)
+    matvec6(D, J_dot, v)
+    matvec6_transposed(D_inv, tau, t)  # τ_q = D⁻ᵀ·τ_J
     o, z, c, Iw = _kinematics_of(flat, s, q)
     _aba(gravity, mass, armature, o, z, c, Iw, s[_IA:_LINK].reshape((6, 6, 6)), s[_LINK:_M].reshape((6, 26)), v,
          t, a)
-    _serial(D_inv, a, J_ddot)
+    matvec6(D_inv, a, J_ddot)
     return math.isfinite(J_ddot[0] + J_ddot[1] + J_ddot[2] + J_ddot[3] + J_ddot[4] + J_ddot[5])
 
 

@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from armtwin.dynamics import DynamicsModel
+from armtwin.dynamics.calls import matvec6, matvec6_transposed
 from armtwin.dynamics.compiled import Buffers, CompiledModel, kinematics, rnea, tcp_state
 from armtwin.errors import Infeasible, InputError
 from armtwin.jit import njit
@@ -119,26 +120,6 @@ def rows(bounds: PathBounds, J_s: np.ndarray, J_ss: np.ndarray, terms: GridTerms
 
 
 @njit
-def _serial(D, J, q):
-    """q = D·J."""
-    for r in range(6):
-        acc = 0.0
-        for k in range(6):
-            acc += D[r, k] * J[k]
-        q[r] = acc
-
-
-@njit
-def _pendant(D, tau_q, tau):
-    """τ_J = Dᵀ·τ_q into tau."""
-    for r in range(6):
-        acc = 0.0
-        for k in range(6):
-            acc += D[k, r] * tau_q[k]
-        tau[r] = acc
-
-
-@njit
 def _linear(jac, v, extra, out):
     """out = J_v·v + extra (the linear rows of the TCP Jacobian)."""
     for r in range(3):
@@ -154,16 +135,16 @@ def _grid_terms(arm, buf, J, J_s, J_ss, out):
     q, v, a, tau = np.empty(6), np.empty(6), np.empty(6), np.empty(6)
     zero3 = np.zeros(3)
     for n in range(len(J)):
-        _serial(arm.D, J[n], q)
-        _serial(arm.D, J_s[n], v)
-        _serial(arm.D, J_ss[n], a)
+        matvec6(arm.D, J[n], q)
+        matvec6(arm.D, J_s[n], v)
+        matvec6(arm.D, J_ss[n], a)
         kinematics(arm, q, buf)
         rnea(arm, buf, buf.zero, buf.zero, 1.0, tau)
-        _pendant(arm.D, tau, out.G[n])
+        matvec6_transposed(arm.D, tau, out.G[n])
         rnea(arm, buf, buf.zero, v, 0.0, tau)
-        _pendant(arm.D, tau, out.tau_a[n])
+        matvec6_transposed(arm.D, tau, out.tau_a[n])
         rnea(arm, buf, v, a, 0.0, tau)
-        _pendant(arm.D, tau, out.tau_b[n])
+        matvec6_transposed(arm.D, tau, out.tau_b[n])
         tcp_state(arm, buf, v, buf.jac, buf.dJv)
         _linear(buf.jac, v, zero3, out.p_a[n])
         _linear(buf.jac, a, buf.dJv, out.p_b[n])
@@ -175,14 +156,14 @@ def _loads(arm, buf, J, J_dot, J_ddot, out):
     q, v, a, tau = np.empty(6), np.empty(6), np.empty(6), np.empty(6)
     zero3 = np.zeros(3)
     for n in range(len(J)):
-        _serial(arm.D, J[n], q)
-        _serial(arm.D, J_dot[n], v)
-        _serial(arm.D, J_ddot[n], a)
+        matvec6(arm.D, J[n], q)
+        matvec6(arm.D, J_dot[n], v)
+        matvec6(arm.D, J_ddot[n], a)
         kinematics(arm, q, buf)
         rnea(arm, buf, buf.zero, buf.zero, 1.0, tau)
-        _pendant(arm.D, tau, out.G_Nm[n])
+        matvec6_transposed(arm.D, tau, out.G_Nm[n])
         rnea(arm, buf, v, a, 0.0, tau)
-        _pendant(arm.D, tau, out.tau_moving_Nm[n])
+        matvec6_transposed(arm.D, tau, out.tau_moving_Nm[n])
         tcp_state(arm, buf, v, buf.jac, buf.dJv)
         _linear(buf.jac, a, buf.dJv, out.tcp_accel_m_s2[n])
         _linear(buf.jac, v, zero3, out.tcp_velocity_m_s[n])
