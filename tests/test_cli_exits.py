@@ -111,4 +111,7 @@ def test_a_part_that_cannot_start_exits_1_not_as_bad_input():
         done = subprocess.run([sys.executable, "-m", "armtwin", "twin", "up", "--state-port", str(port),
                                "--relay-port", "0"], capture_output=True, text=True, timeout=120)
     assert done.returncode == EXIT_REFUSED and done.stdout == ""
-    assert done.stderr.count("\n") == 1 and done.stderr.startswith("error: ") and "in use" in done.stderr
+    # A first run on a fresh install announces the kernels it compiles before it fails; those lines aside,
+    # the failure is one line.
+    said = [line for line in done.stderr.splitlines() if not line.startswith("armtwin: compiling")]
+    assert len(said) == 1 and said[0].startswith("error: ") and "in use" in said[0]
