@@ -261,7 +261,7 @@ def test_tp_export_reproduces_the_plan_within_5_percent_keeping_the_charge_limit
 
     from typer.testing import CliRunner
 
-    from armtwin.cell.programs import run_program
+    from armtwin.cell.programs import resolve, run_program
     from armtwin.cli.main import app
 
     path = tmp_path / "TRANSFER.LS"
@@ -271,7 +271,7 @@ def test_tp_export_reproduces_the_plan_within_5_percent_keeping_the_charge_limit
     assert figures["keeps_limit"] and figures["peak_payload_accel_m_s2"] <= 5.0 * 1.001
     assert figures["within_5_percent"] and 0.0 < figures["gap_percent"] <= 5.0 and figures["limited_by"] is None
     assert any("0.3 s" in s and "LinearSpeed.accel_time" in s for s in figures["semantics"])
-    run = run_program(path)  # the thesis cell: its geometry judges the run
+    run = run_program(path, resolve())  # the thesis cell: its geometry judges the run
     assert run.cycle_time_s == pytest.approx(figures["run_s"], abs=2e-3)
     assert run.cycle_time_s <= 1.05 * figures["planned_s"] and run.summary["collisions"] == []
     robot = load_robot()
