@@ -22,6 +22,21 @@ def shared_path(*parts: str) -> Path:
 
 
 @pytest.fixture(scope="session")
+def gripper(ic):
+    """The thesis's gripper (UT 1)."""
+    return ic.tool("gripper")
+
+
+@pytest.fixture(scope="module")
+def dyn(ic, gripper):
+    """The iC with the gripper and a 5 kg charge at the TCP, a fresh one per module (a model is mutable:
+    set_payload); a test module may define its own."""
+    from armtwin.dynamics import Payload, build_dynamics
+
+    return build_dynamics(ic, gripper, Payload(5.0, gripper.T_faceplate_tcp[:3, 3]))
+
+
+@pytest.fixture(scope="session")
 def ic():
     return load_robot("r2000ic_210f")
 

@@ -21,16 +21,6 @@ from armtwin.trajectory.transfer import transfer_waypoints
 
 
 @pytest.fixture(scope="module")
-def gripper(ic):
-    return ic.tool("gripper")
-
-
-@pytest.fixture(scope="module")
-def dyn(ic, gripper):
-    return build_dynamics(ic, gripper, Payload(5.0, gripper.T_faceplate_tcp[:3, 3]))
-
-
-@pytest.fixture(scope="module")
 def heavy(ic, gripper):
     """150 kg on weak drives: the torque limit binds."""
     weak = replace(ic.drives, torque_limit=np.array([2500.0, 7000.0, 5000.0, 800.0, 800.0, 500.0]))

@@ -34,16 +34,6 @@ from armtwin.conventions import xyzwpr_to_pose
 NUT = "N U T, 0, 0, 0"
 
 
-@pytest.fixture(scope="module")
-def gripper(ic):
-    return ic.tool("gripper")
-
-
-@pytest.fixture(scope="module")
-def dyn(ic, gripper):
-    return build_dynamics(ic, gripper, Payload(5.0, gripper.T_faceplate_tcp[:3, 3]))
-
-
 def _joints(ic, gripper, *xyzwpr):
     J, ok = ik_batch(ic, xyzwpr_to_pose(list(xyzwpr))[None], tool=gripper, config=NUT)
     assert ok[0]
