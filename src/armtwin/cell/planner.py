@@ -48,7 +48,7 @@ class PlannerSettings:
     step_m: float = 0.15
     max_samples: int = 5000
     shortcut_rounds: int = 30
-    waypoint_m: float = 0.05
+    waypoint_m: float = 0.2
     spacing_m: float = 0.005
     seed: int = 0
 
