@@ -110,24 +110,25 @@ def _gravity_pendant(flat, s, J, tau):
 
 @inline
 def _crba_pendant(flat, s, J, M_J):
-    """M_J = Dᵀ·M(D·J)·D into M_J; whether it is finite."""
+    """M_J = Dᵀ·M(D·J)·D into M_J (a congruence: symmetric as M is); whether it is finite."""
     D, mass, armature = flat[_D:_D_INV].reshape((6, 6)), flat[_MASS:_COM], flat[_ARMATURE:_GRAVITY]
     q, column, M = s[_Q:_V], s[_V:_A], s[_M:_Q].reshape((6, 6))
     matvec6(D, J, q)
     o, z, c, Iw = _kinematics_of(flat, s, q)
     _mass_matrix(mass, armature, z, o, c, Iw, M)
     total = 0.0
-    for j in range(6):  # column j of Dᵀ·M·D is Dᵀ·(M·D[:, j])
+    for j in range(6):  # column j of Dᵀ·M·D is Dᵀ·(M·D[:, j]); it is symmetric, so rows r ≤ j suffice
         for i in range(6):
             acc = 0.0
             for k in range(6):
                 acc += M[i, k] * D[k, j]
             column[i] = acc
-        for r in range(6):
+        for r in range(j + 1):
             acc = 0.0
             for i in range(6):
                 acc += D[i, r] * column[i]
             M_J[r, j] = acc
+            M_J[j, r] = acc
             total += acc
     return math.isfinite(total)
 
