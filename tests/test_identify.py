@@ -154,10 +154,10 @@ def test_identified_model_tracks_the_true_plant_better(arm, noisy):
                         ("nominal", build_dynamics(robot, payload=truth.payload))):
         results[name] = metrics(simulate(plant, ComputedTorque(model, second_order_gains(12.0)), reference), goal)
     identified, nominal = results["identified"], results["nominal"]
-    assert identified["settle_time_s"] is not None and identified["settle_time_s"] < 1.2
-    assert nominal["settle_time_s"] is None or nominal["settle_time_s"] > identified["settle_time_s"]
-    assert identified["max_error_mm"] < 0.5 * nominal["max_error_mm"]
-    assert identified["final_error_mm"] < 0.2 * nominal["final_error_mm"]
+    assert identified.settle_time_s is not None and identified.settle_time_s < 1.2
+    assert nominal.settle_time_s is None or nominal.settle_time_s > identified.settle_time_s
+    assert identified.max_error_mm < 0.5 * nominal.max_error_mm
+    assert identified.final_error_mm < 0.2 * nominal.final_error_mm
 
 
 def test_identified_robot_file_round_trips(arm, noisy, tmp_path):

@@ -161,10 +161,10 @@ def test_point_to_point_beats_the_thesis(plant, ic, controller):
     ref = point_to_point(ic, plant.tool, cartesian=controller is Workspace)
     log = simulate(plant, controller(plant, GAINS), ref)
     m = metrics(log, goal=ref.T[-1, :3, 3])
-    assert m["settle_time_s"] is not None and m["settle_time_s"] < 1.5
-    assert m["overshoot_mm"] <= 0.5
-    assert m["max_torque_ratio"] <= 1.0
-    assert m["final_error_mm"] < 0.01
+    assert m.settle_time_s is not None and m.settle_time_s < 1.5
+    assert m.overshoot_mm <= 0.5
+    assert m.max_torque_ratio <= 1.0
+    assert m.final_error_mm < 0.01
 
 
 def test_paths_differ_as_in_thesis_figs_5_4_and_5_9(plant, ic):
@@ -184,8 +184,8 @@ def test_path3d_tracking(plant, ic):
     ref = path3d(ic, plant.tool, Path3D(total=6.0))
     for controller in (ComputedTorque, Workspace):
         m = metrics(simulate(plant, controller(plant, GAINS), ref))
-        assert m["max_error_mm"] < 1.0
-        assert m["max_torque_ratio"] < 1.0
+        assert m.max_error_mm < 1.0
+        assert m.max_torque_ratio < 1.0
 
 
 def test_model_mismatch_degrades_but_stays_stable(plant, ic):
@@ -196,8 +196,8 @@ def test_model_mismatch_degrades_but_stays_stable(plant, ic):
     exact = metrics(simulate(plant, ComputedTorque(plant, GAINS), ref), goal=ref.T[-1, :3, 3])
     log = simulate(plant, ComputedTorque(wrong, GAINS), ref)
     off = metrics(log, goal=ref.T[-1, :3, 3])
-    assert off["max_error_mm"] > 2 * exact["max_error_mm"]
-    assert off["final_error_mm"] > 1.0
+    assert off.max_error_mm > 2 * exact.max_error_mm
+    assert off.final_error_mm > 1.0
     assert np.abs(log.J_dot[-100:]).max() < 1e-2  # coming to rest again: stable
 
 
@@ -208,11 +208,11 @@ def test_integral_action_removes_the_offset_of_a_wrong_model(plant, ic):
     wrong = with_changes(plant, Payload(0.0), inertia_scale=0.8, friction_scale=0.5)
     without = metrics(simulate(plant, ComputedTorque(wrong, GAINS), ref), goal=ref.T[-1, :3, 3])
     with_integral = metrics(simulate(plant, ComputedTorque(wrong, integral_gains(15.0)), ref), goal=ref.T[-1, :3, 3])
-    assert without["final_error_mm"] > 1.0
-    assert with_integral["final_error_mm"] < 0.1 and with_integral["settle_time_s"] < 3.0
+    assert without.final_error_mm > 1.0
+    assert with_integral.final_error_mm < 0.1 and with_integral.settle_time_s < 3.0
     exact = metrics(simulate(plant, Workspace(plant, integral_gains(12.0)), point_to_point(ic, plant.tool, True)),
                     goal=ref.T[-1, :3, 3])
-    assert exact["settle_time_s"] < 1.5 and exact["overshoot_mm"] <= 0.5
+    assert exact.settle_time_s < 1.5 and exact.overshoot_mm <= 0.5
 
 
 def test_saturation_holds_the_limits(ic):

@@ -143,12 +143,12 @@ def test_time_optimal_rides_the_limits_without_passing_them(ic, dyn):
     traj = time_optimal(dyn, waypoints)
     _at_rest_at(traj, waypoints[0], waypoints[-1])
     report = feasibility(dyn, traj)
-    binding = max(report["peak_speed_ratio"], report["peak_accel_ratio"], report["peak_torque_ratio"])
-    assert report["feasible"]
+    binding = max(report.peak_speed_ratio, report.peak_accel_ratio, report.peak_torque_ratio)
+    assert report.feasible
     assert 0.99 <= binding <= 1.0 + 1e-3
     limited = time_optimal(dyn, waypoints, MotionBounds(payload_accel=3.0))
     charge = feasibility(dyn, limited, 3.0)
-    assert charge["feasible"] and 0.99 * 3.0 <= charge["peak_payload_accel"] <= 3.0 * 1.001
+    assert charge.feasible and 0.99 * 3.0 <= charge.peak_payload_accel_m_s2 <= 3.0 * 1.001
     assert limited.duration > traj.duration
 
 
@@ -157,7 +157,7 @@ def test_time_optimal_respects_torque_limits(ic, gripper, rng):
     heavy = build_dynamics(ic, gripper, Payload(150.0, gripper.T_faceplate_tcp[:3, 3]), drives=weak)
     waypoints = np.array([ic.poses["qn"], ic.poses["qn"] + [1.0, 0.4, -0.3, 0.5, 0.5, 0.5]])
     traj = time_optimal(heavy, waypoints)
-    assert feasibility(heavy, traj)["peak_torque_ratio"] <= 1.0 + 1e-3  # friction included
+    assert feasibility(heavy, traj).peak_torque_ratio <= 1.0 + 1e-3  # friction included
     # TOPP-RA's bound: the rigid-body torque within the limit less the friction at full speed
     bound = weak.torque_limit - weak.coulomb - weak.viscous * ic.limits.speed
     rigid = np.abs(rnea(heavy, heavy.create_data(), traj.J, traj.J_dot, traj.J_ddot)).max(axis=0) / bound
@@ -205,7 +205,7 @@ def test_a_planned_transfer_feeds_the_simulator(ic):
     traj = plan.optimal
     reference = joint_reference(ic, robot_tool, traj.t, traj.J, traj.J_dot, traj.J_ddot)
     m = metrics(simulate(plant, ComputedTorque(plant, second_order_gains(12.0)), reference))
-    assert m["max_error_mm"] < 1.0 and m["max_torque_ratio"] < 1.0
+    assert m.max_error_mm < 1.0 and m.max_torque_ratio < 1.0
 
 
 def test_one_branch_jump_threshold_for_lines_and_references():

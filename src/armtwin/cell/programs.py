@@ -226,7 +226,7 @@ def run_program(path: Path, setting: Setting, io_path: Path | None = None, mode:
         log = simulate_changes(changes, reference)
         summary["payloads"] = [{"t_s": c.t_s, "number": n, "mass_kg": c.plant.payload.mass}
                                for c, (_, n) in zip(changes[1:], vc.payloads)]
-        summary.update({k: v for k, v in metrics(log).items() if k not in ("settle_time_s", "overshoot_mm")})
+        summary.update({k: v for k, v in metrics(log).as_dict().items() if k not in ("settle_time_s", "overshoot_mm")})
         summary["controller"] = controller
         error = np.linalg.norm(log.position_error, axis=1) * 1000.0
         points = []

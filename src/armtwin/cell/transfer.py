@@ -83,7 +83,7 @@ def plan_hot_transfer(cell: Cell, payload_accel_limit: float | None = None, char
     t = times(interval, rate_hz)
     thesis = concatenate([Trajectory(t, *quintic(a, b, interval, t)) for a, b in zip(joints[:-1], joints[1:])])
 
-    reports = {name: feasibility(dyn, traj, limit) for name, traj in (("optimal", optimal), ("tp", tp), ("thesis", thesis))}
+    reports = {name: feasibility(dyn, traj, limit).as_dict() for name, traj in (("optimal", optimal), ("tp", tp), ("thesis", thesis))}
     deviation = 0.0
     if approach is not None:
         near_place = optimal.J[-int(0.5 * len(optimal.J)):]

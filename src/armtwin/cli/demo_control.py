@@ -44,8 +44,9 @@ def run_control_demo(model: RobotModel, folder: Path, console: Console) -> list[
         total = sum(link.mass for link in dyn.inertials)
         table.add_row(label, f"{total:.0f}", *(f"{g:.0f}" for g in G))
     console.print(table)
-    j2, j3, G, limits = gravity_map(model)
-    figures.append(cf.gravity_map_figure(j2, j3, G, limits, folder / "gravity_map.png",
+    gmap = gravity_map(model)
+    figures.append(cf.gravity_map_figure(gmap.J2_rad, gmap.J3_rad, gmap.G_nm, gmap.torque_limit_nm,
+                                         folder / "gravity_map.png",
                                          f"{model.title}: gravity torques over J2 x J3, 5 kg charge"))
 
     console.rule("5.4 point-to-point and 3-D path: computed torque beside workspace control (ω_n 12 rad/s, ζ 1)")
@@ -56,12 +57,13 @@ def run_control_demo(model: RobotModel, folder: Path, console: Console) -> list[
     logs = {}
     for scenario in ("point-to-point", "path3d"):
         for controller in ("computed-torque", "workspace"):
-            log, m = run_experiment(model, Experiment(scenario=scenario, controller=controller))
+            log, result = run_experiment(model, Experiment(scenario=scenario, controller=controller))
             logs[scenario, controller] = log
-            table.add_row(scenario, controller, _num(m["settle_time_s"]),
+            m = result.metrics
+            table.add_row(scenario, controller, _num(m.settle_time_s),
                           THESIS_SETTLE_S if scenario == "point-to-point" and controller == "computed-torque" else "",
-                          _num(m["overshoot_mm"]), _num(m["max_error_mm"]), _num(m["rms_error_mm"]),
-                          _num(m["max_torque_ratio"], 2), _num(m["peak_tcp_accel_m_s2"], 2))
+                          _num(m.overshoot_mm), _num(m.max_error_mm), _num(m.rms_error_mm),
+                          _num(m.max_torque_ratio, 2), _num(m.peak_tcp_accel_m_s2, 2))
     console.print(table)
     for scenario, stem in (("point-to-point", "p2p"), ("path3d", "path3d")):
         pair = {c: logs[scenario, c] for c in ("computed-torque", "workspace")}
@@ -82,17 +84,18 @@ def run_control_demo(model: RobotModel, folder: Path, console: Console) -> list[
         table.add_column(name, justify="right")
     for controller in ("computed-torque", "workspace"):
         for label, extra in (("ω_n 12, ζ 1", {}), ("integral, (s + 15)³", {"integral": True, "omega_n": 15.0})):
-            _, m = run_experiment(model, Experiment(controller=controller, payload_kg=50.0, mismatch=ROBUSTNESS,
-                                                    duration=4.0, **extra))
-            table.add_row(controller, label, _num(m["settle_time_s"]), _num(m["max_error_mm"]),
-                          _num(m["final_error_mm"]), _num(m["max_torque_ratio"], 2))
+            _, result = run_experiment(model, Experiment(controller=controller, payload_kg=50.0,
+                                                         mismatch=ROBUSTNESS, duration=4.0, **extra))
+            m = result.metrics
+            table.add_row(controller, label, _num(m.settle_time_s), _num(m.max_error_mm), _num(m.final_error_mm),
+                          _num(m.max_torque_ratio, 2))
     console.print(table)
     console.print("a 50 kg charge the controller does not know of leaves a gravity offset; integral action removes it")
 
     console.rule("collapse: zero torque from qn (thesis §4.5.3.1, fdyn); no joint stops or floor are modelled")
-    log, m = run_experiment(model, Experiment(scenario="collapse", duration=0.5))
-    console.print(f"the TCP falls {m['tcp_drop_mm']:.0f} mm in 0.5 s; peak TCP acceleration "
-                  f"{m['peak_tcp_accel_m_s2']:.1f} m/s²")
+    log, result = run_experiment(model, Experiment(scenario="collapse", duration=0.5))
+    console.print(f"the TCP falls {result.tcp_drop_mm:.0f} mm in 0.5 s; peak TCP acceleration "
+                  f"{result.metrics.peak_tcp_accel_m_s2:.1f} m/s²")
     figures.append(cf.xyz_tracking_figure(log, folder / "collapse_xyz.png", "collapse: TCP against where it was held"))
 
     console.rule("the hot transfer, oven buffer to press: fast, and gentle on the charge (thesis §1.3)")

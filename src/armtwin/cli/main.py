@@ -286,22 +286,38 @@ def simulate_command(
                      omega_n=omega, zeta=zeta, integral=integral, duration=duration,
                      settings=Settings(substeps=substeps, integrator=integrator))
     log, result = run_experiment(model, exp)
-    result["inertials"] = inertials
-    if plot is not None:
-        result["figures"] = [str(p) for p in _simulation_figures(log, result, plot)]
+    figures = None if plot is None else [str(p) for p in _simulation_figures(log, result, plot)]
     if as_json:
-        print(json.dumps(result))
+        shown = {**result.as_dict(), "inertials": inertials}
+        print(json.dumps(shown if figures is None else {**shown, "figures": figures}))
         return
-    table = compact_table(f"{model.title}: {scenario}, {result['controller']}, {payload:g} kg charge, "
+    table = compact_table(f"{model.title}: {scenario}, {result.controller}, {payload:g} kg charge, "
                           f"{inertials} inertials")
     table.add_column("metric")
     table.add_column("value", justify="right")
-    for key, value in result.items():
-        if key not in ("figures", "scenario", "controller", "inertials"):
-            table.add_row(key.replace("_", " "), _metric_text(value))
+    for label, value in _experiment_rows(result):
+        table.add_row(label, _metric_text(value))
     out.print(table)
-    for path in result.get("figures", []):
+    for path in figures or []:
         out.print(f"wrote {path}")
+
+
+def _experiment_rows(result) -> list[tuple[str, float | bool | str | tuple | None]]:
+    """The simulate table's rows: every metric, then what was run (the TCP's drop only for a collapse)."""
+    m, mis = result.metrics, result.mismatch
+    rows = [("settle to 1 mm, s", m.settle_time_s), ("overshoot, mm", m.overshoot_mm),
+            ("max error, mm", m.max_error_mm), ("rms error, mm", m.rms_error_mm),
+            ("final error, mm", m.final_error_mm), ("torque / limit, max", m.max_torque_ratio),
+            ("torque / limit per joint", m.torque_ratio_per_joint),
+            ("max joint error, deg", m.max_joint_error_deg), ("peak TCP accel, m/s²", m.peak_tcp_accel_m_s2),
+            ("duration, s", m.duration_s), ("charge, kg", result.payload_kg), ("ω_n, rad/s", result.omega_n_rad_s),
+            ("ζ", result.zeta), ("integral action", result.integral),
+            ("model mismatch", "-" if mis is None else
+             f"payload {_metric_text(mis.payload_kg)} kg, inertia × {mis.inertia_scale:g}, "
+             f"friction × {mis.friction_scale:g}")]
+    if result.tcp_drop_mm is not None:
+        rows.append(("TCP drop, mm", result.tcp_drop_mm))
+    return rows
 
 
 def _metric_text(value) -> str:
@@ -310,9 +326,7 @@ def _metric_text(value) -> str:
         return "-"
     if isinstance(value, bool):
         return "yes" if value else "no"
-    if isinstance(value, dict):
-        return ", ".join(f"{k.replace('_', ' ')} {_metric_text(v)}" for k, v in value.items())
-    if isinstance(value, list):
+    if isinstance(value, tuple):
         return " ".join(f"{v:.3f}" for v in value)
     if isinstance(value, float):
         return f"{value:.4g}"
@@ -322,10 +336,10 @@ def _metric_text(value) -> str:
 def _simulation_figures(log, result, folder: Path) -> list[Path]:
     from armtwin.report import control_figures as cf
 
-    name = f"{result['scenario']}_{result['controller']}"
-    label = f"{result['scenario']}, {result['controller']}"
-    return [cf.xy_path_figure({result["controller"]: log}, folder / f"{name}_xy.png", f"X/Y path: {label}"),
-            cf.xyz_error_figure({result["controller"]: log}, folder / f"{name}_xyz_error.png", f"TCP error: {label}"),
+    name = f"{result.scenario}_{result.controller}"
+    label = f"{result.scenario}, {result.controller}"
+    return [cf.xy_path_figure({result.controller: log}, folder / f"{name}_xy.png", f"X/Y path: {label}"),
+            cf.xyz_error_figure({result.controller: log}, folder / f"{name}_xyz_error.png", f"TCP error: {label}"),
             cf.xyz_tracking_figure(log, folder / f"{name}_xyz.png", f"TCP against desired: {label}"),
             cf.joint_error_figure(log, folder / f"{name}_joint_error.png", f"joint errors: {label}"),
             cf.torque_figure(log, folder / f"{name}_torque.png", f"torque use: {label}")]
@@ -349,16 +363,13 @@ def gravity_map_command(
     _charge_kg(payload, model, "--payload")
     parse.whole_in_range(steps, "--steps", 2, MAX_GRID_STEPS, "grid points per axis")
     plot = parse.figure_folder(plot)
-    j2, j3, G, limits = gravity_map(model, payload, steps)
-    peak = np.nanmax(np.abs(G), axis=(0, 1))
-    ratio = peak / limits
-    over = [name for name, r in zip(JOINT_NAMES, ratio) if r > 1.0]
-    result = {"payload_kg": payload, "steps": steps, "inertials": inertials, "peak_nm": peak.tolist(),
-              "limit_nm": limits.tolist(), "peak_ratio": ratio.tolist(), "over_limit": over}
+    gmap = gravity_map(model, payload, steps)
+    result = {**gmap.as_dict(), "inertials": inertials}
     if plot is not None:
         from armtwin.report.control_figures import gravity_map_figure
 
-        result["figure"] = str(gravity_map_figure(j2, j3, G, limits, plot / "gravity_map.png",
+        result["figure"] = str(gravity_map_figure(gmap.J2_rad, gmap.J3_rad, gmap.G_nm, gmap.torque_limit_nm,
+                                                  plot / "gravity_map.png",
                                                   f"{model.title}, {payload:g} kg charge, J1 = J4 = J5 = J6 = 0"))
     if as_json:
         print(json.dumps(result))
@@ -367,16 +378,16 @@ def gravity_map_command(
                               f"{inertials} inertials)")
         for name in ("", *JOINT_NAMES):
             table.add_column(name, justify="right", no_wrap=True)
-        table.add_row("peak N·m", *(f"{v:.0f}" for v in peak))
-        table.add_row("limit N·m", *(f"{v:.0f}" for v in limits))
-        table.add_row("ratio", *(f"{v:.2f}" for v in ratio))
-        table.add_row("", *("OVER" if r > 1.0 else "ok" for r in ratio))
+        table.add_row("peak N·m", *(f"{v:.0f}" for v in gmap.peak_nm))
+        table.add_row("limit N·m", *(f"{v:.0f}" for v in gmap.torque_limit_nm))
+        table.add_row("ratio", *(f"{v:.2f}" for v in gmap.peak_ratio))
+        table.add_row("", *("OVER" if name in gmap.over_limit else "ok" for name in JOINT_NAMES))
         out.print(table)
         if plot is not None:
             out.print(f"wrote {result['figure']}")
-    if over:
-        err.print(f"the motors of {', '.join(over)} cannot hold the arm everywhere on the grid (ratio above 1)",
-                  highlight=False)
+    if gmap.over_limit:
+        err.print(f"the motors of {', '.join(gmap.over_limit)} cannot hold the arm everywhere on the grid "
+                  "(ratio above 1)", highlight=False)
         raise typer.Exit(EXIT_REFUSED)
 
 
@@ -417,21 +428,20 @@ def _refuse_if_broken(judgement) -> None:
         raise typer.Exit(EXIT_REFUSED)
 
 
-def _print_motion(title: str, report: dict, judgement, as_json: bool) -> None:
+def _print_motion(title: str, report, judgement, as_json: bool) -> None:
     """One JSON object, or the per-joint peaks and every limit judged; exit 1 when one is broken."""
     if as_json:
-        print(json.dumps({**report, **_judged_json(judgement)}))
+        print(json.dumps({**report.as_dict(), **_judged_json(judgement)}))
     else:
         table = compact_table(title)
         table.add_column("")
         for name in JOINT_NAMES:
             table.add_column(name, justify="right", no_wrap=True)
-        joints = report["joints"]
-        for key, label in (("peak_speed_ratio", "speed / limit"), ("peak_accel_ratio", "accel / limit"),
-                           ("peak_torque_ratio", "torque / limit")):
-            table.add_row(label, *(f"{joints[name][key]:.3f}" for name in JOINT_NAMES))
+        table.add_row("speed / limit", *(f"{j.speed.ratio:.3f}" for j in report.joints))
+        table.add_row("accel / limit", *(f"{j.acceleration.ratio:.3f}" for j in report.joints))
+        table.add_row("torque / limit", *(f"{j.torque.ratio:.3f}" for j in report.joints))
         out.print(table)
-        _print_judgement(judgement, report["duration_s"])
+        _print_judgement(judgement, report.duration_s)
     _refuse_if_broken(judgement)
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass
+
 import numpy as np
 
 from armtwin.simulation.simulator import Log
@@ -19,12 +21,35 @@ def _settle_time(t: np.ndarray, distance: np.ndarray, band: float) -> float | No
     return float(t[outside[-1] + 1])
 
 
-def metrics(log: Log, goal: np.ndarray | None = None) -> dict:
-    """settle_time_s (to 1 mm of `goal`) and overshoot_mm (past the goal along the move), both None without a
-    goal (a path has no settling), max/rms tracking error (mm), max_torque_ratio (peak |τ|/limit over joints), peak TCP acceleration (m/s²,
-    second differences of the TCP position, which is where the charge is held)."""
+@dataclass(frozen=True)
+class TrackingMetrics:
+    """How a closed-loop run tracked its reference, in the thesis's units: settle time to 1 mm of the goal (s)
+    and overshoot past it along the move (mm), None for a path (it has no goal to settle at); the max, rms and
+    final TCP error (mm); the peak |τ|/limit overall and per joint; the largest joint error (deg); the peak TCP
+    acceleration (m/s², where the charge is held); the simulated time (s)."""
+
+    settle_time_s: float | None
+    overshoot_mm: float | None
+    max_error_mm: float
+    rms_error_mm: float
+    final_error_mm: float
+    max_torque_ratio: float
+    torque_ratio_per_joint: tuple[float, ...]
+    max_joint_error_deg: float
+    peak_tcp_accel_m_s2: float
+    duration_s: float
+
+    def as_dict(self) -> dict:
+        """The JSON object `armtwin simulate --json` starts with."""
+        return {**asdict(self), "torque_ratio_per_joint": list(self.torque_ratio_per_joint)}
+
+
+def metrics(log: Log, goal: np.ndarray | None = None) -> TrackingMetrics:
+    """The figures of merit of `log`; settling and overshoot are measured against `goal` (m, WORLD), and are
+    None without one. The TCP acceleration is the second difference of the logged TCP position."""
     error = np.linalg.norm(log.position_error, axis=1)
     p = log.T[:, :3, 3]
+    settle = overshoot = None
     if goal is not None:
         to_goal = np.linalg.norm(p - goal, axis=1)
         settle = _settle_time(log.t, to_goal, SETTLE_BAND_M)
@@ -32,20 +57,18 @@ def metrics(log: Log, goal: np.ndarray | None = None) -> dict:
         length = np.linalg.norm(direction)
         beyond = (p - goal) @ (direction / length) if length > 0 else np.zeros(len(p))
         overshoot = max(0.0, float(beyond.max()))
-    else:
-        settle = overshoot = None
     dt = log.t[1] - log.t[0]
     accel = np.linalg.norm(np.diff(p, 2, axis=0), axis=1) / dt ** 2
     ratio = np.abs(log.tau) / log.tau_limit
-    return {
-        "settle_time_s": settle,
-        "overshoot_mm": None if overshoot is None else overshoot * 1000.0,
-        "max_error_mm": float(error.max()) * 1000.0,
-        "rms_error_mm": float(np.sqrt(np.mean(error ** 2))) * 1000.0,
-        "final_error_mm": float(error[-1]) * 1000.0,
-        "max_torque_ratio": float(ratio.max()),
-        "torque_ratio_per_joint": ratio.max(axis=0).tolist(),
-        "max_joint_error_deg": float(np.degrees(np.abs(log.joint_error).max())),
-        "peak_tcp_accel_m_s2": float(accel.max()),
-        "duration_s": float(log.t[-1]),
-    }
+    return TrackingMetrics(
+        settle_time_s=settle,
+        overshoot_mm=None if overshoot is None else overshoot * 1000.0,
+        max_error_mm=float(error.max()) * 1000.0,
+        rms_error_mm=float(np.sqrt(np.mean(error ** 2))) * 1000.0,
+        final_error_mm=float(error[-1]) * 1000.0,
+        max_torque_ratio=float(ratio.max()),
+        torque_ratio_per_joint=tuple(ratio.max(axis=0).tolist()),
+        max_joint_error_deg=float(np.degrees(np.abs(log.joint_error).max())),
+        peak_tcp_accel_m_s2=float(accel.max()),
+        duration_s=float(log.t[-1]),
+    )

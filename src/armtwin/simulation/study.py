@@ -3,15 +3,15 @@ gravity-load map over J2 × J3."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from armtwin.control import CONTROLLERS, ZeroTorque, integral_gains, second_order_gains
 from armtwin.dynamics import Payload, build_dynamics, gravity, with_changes
 from armtwin.errors import InputError
-from armtwin.model.robot import RobotModel
-from armtwin.simulation.metrics import metrics
+from armtwin.model.robot import JOINT_NAMES, RobotModel
+from armtwin.simulation.metrics import TrackingMetrics, metrics
 from armtwin.simulation.scenarios import SCENARIOS, Path3D, PointToPoint, hold, path3d, point_to_point
 from armtwin.simulation.simulator import Log, Settings, simulate
 
@@ -79,8 +79,34 @@ class Experiment:
             raise InputError(f"payload must be >= 0 kg, got {self.payload_kg}")
 
 
-def run_experiment(robot: RobotModel, exp: Experiment) -> tuple[Log, dict]:
-    """Simulate one experiment; returns the log and its metrics (plus what was run)."""
+@dataclass(frozen=True)
+class ExperimentResult:
+    """What one experiment measured and what was run: the tracking metrics, the scenario, the control law's
+    name, the charge (kg), the gains (ω_n rad/s, ζ, integral action), the controller model's mismatch (None
+    when it is the plant), and for a collapse how far the TCP fell (mm; None for every other scenario)."""
+
+    metrics: TrackingMetrics
+    scenario: str
+    controller: str
+    payload_kg: float
+    omega_n_rad_s: float
+    zeta: float
+    integral: bool
+    mismatch: Mismatch | None
+    tcp_drop_mm: float | None = None
+
+    def as_dict(self) -> dict:
+        """The JSON object of `armtwin simulate --json` (tcp_drop_mm only for a collapse)."""
+        result = {**self.metrics.as_dict(), "scenario": self.scenario, "controller": self.controller,
+                  "payload_kg": self.payload_kg, "omega_n": self.omega_n_rad_s, "zeta": self.zeta,
+                  "integral": self.integral, "mismatch": None if self.mismatch is None else asdict(self.mismatch)}
+        if self.tcp_drop_mm is not None:
+            result["tcp_drop_mm"] = self.tcp_drop_mm
+        return result
+
+
+def run_experiment(robot: RobotModel, exp: Experiment) -> tuple[Log, ExperimentResult]:
+    """Simulate one experiment; returns the log and what it measured."""
     tool = robot.tool(exp.tool)
     charge = Payload.at_tcp(exp.payload_kg, tool)
     plant = build_dynamics(robot, tool, charge)
@@ -99,18 +125,51 @@ def run_experiment(robot: RobotModel, exp: Experiment) -> tuple[Log, dict]:
         reference = hold(robot, tool, 1.5 if exp.duration is None else exp.duration)
     controller = ZeroTorque(model) if exp.scenario == "collapse" else CONTROLLERS[exp.controller](model, gains)
     log = simulate(plant, controller, reference, exp.settings)
-    result = metrics(log, goal)
-    result.update(scenario=exp.scenario, controller=controller.name, payload_kg=exp.payload_kg,
-                  omega_n=exp.omega_n, zeta=exp.zeta, integral=exp.integral,
-                  mismatch=vars(mis) if not mis.none else None)
-    if exp.scenario == "collapse":
-        result["tcp_drop_mm"] = float(log.T[0, 2, 3] - log.T[-1, 2, 3]) * 1000.0
-    return log, result
+    drop = float(log.T[0, 2, 3] - log.T[-1, 2, 3]) * 1000.0 if exp.scenario == "collapse" else None
+    return log, ExperimentResult(metrics(log, goal), exp.scenario, controller.name, exp.payload_kg, exp.omega_n,
+                                 exp.zeta, exp.integral, None if mis.none else mis, drop)
 
 
-def gravity_map(robot: RobotModel, payload_kg: float = 0.0, steps: int = 61, tool: str | None = "gripper"):
-    """Gravity torques (steps, steps, 6) over the pendant J2 × J3 box (other joints at zero, the payload at
-    the TCP); cells that break a coupled limit are NaN. Returns (J2 grid, J3 grid, G, torque limits)."""
+@dataclass(frozen=True)
+class GravityMap:
+    """Gravity torques G_nm (n2, n3, 6) over the pendant grid J2_rad × J3_rad (other joints at zero, the charge
+    of payload_kg at the TCP), NaN where the pose breaks a coupled limit, and the motors' torque limits."""
+
+    J2_rad: np.ndarray
+    J3_rad: np.ndarray
+    G_nm: np.ndarray
+    torque_limit_nm: np.ndarray
+    payload_kg: float
+
+    def __post_init__(self):
+        for array in (self.J2_rad, self.J3_rad, self.G_nm, self.torque_limit_nm):
+            array.flags.writeable = False
+
+    @property
+    def peak_nm(self) -> np.ndarray:
+        """Largest |G| (6,) per joint over the poses within the limits, N·m."""
+        return np.nanmax(np.abs(self.G_nm), axis=(0, 1))
+
+    @property
+    def peak_ratio(self) -> np.ndarray:
+        """peak_nm / torque_limit_nm (6,): above 1, the motor cannot hold the arm somewhere on the grid."""
+        return self.peak_nm / self.torque_limit_nm
+
+    @property
+    def over_limit(self) -> tuple[str, ...]:
+        """The joints whose motor cannot hold the arm everywhere on the grid."""
+        return tuple(name for name, r in zip(JOINT_NAMES, self.peak_ratio) if r > 1.0)
+
+    def as_dict(self) -> dict:
+        """The JSON object of `armtwin gravity-map --json` (without the inertial set's name)."""
+        return {"payload_kg": self.payload_kg, "steps": len(self.J2_rad), "peak_nm": self.peak_nm.tolist(),
+                "limit_nm": self.torque_limit_nm.tolist(), "peak_ratio": self.peak_ratio.tolist(),
+                "over_limit": list(self.over_limit)}
+
+
+def gravity_map(robot: RobotModel, payload_kg: float = 0.0, steps: int = 61, tool: str | None = "gripper") -> GravityMap:
+    """Gravity torques over a steps × steps grid of the pendant J2 × J3 box, the payload at the TCP; poses that
+    break a coupled limit are NaN."""
     if not isinstance(steps, int) or steps < 2:
         raise InputError(f"a gravity map needs at least 2 steps per axis, got {steps}")
     tool_model = robot.tool(tool)
@@ -123,4 +182,4 @@ def gravity_map(robot: RobotModel, payload_kg: float = 0.0, steps: int = 61, too
     J[:, 1], J[:, 2] = A.ravel(), B.ravel()
     G = gravity(dyn, dyn.create_data(), J)
     G[~robot.limits.within_coupled(J)] = np.nan
-    return j2, j3, G.reshape(steps, steps, 6), dyn.drives.torque_limit
+    return GravityMap(j2, j3, G.reshape(steps, steps, 6), np.array(dyn.drives.torque_limit), payload_kg)

@@ -110,8 +110,8 @@ def montecarlo_batch(robot: RobotModel, move: Move, uncertainty: Uncertainty, se
         friction = max(0.3, 1.0 + rng.normal(0.0, uncertainty.friction))
         model = with_changes(plant, Payload.at_tcp(believed, tool), inertia, friction)
         m = metrics(simulate(plant, ComputedTorque(model, gains), reference), goal)
-        rows.append(MonteCarloRow(seed, believed, inertia, friction, m["settle_time_s"], m["max_error_mm"],
-                                  m["rms_error_mm"], m["final_error_mm"]))
+        rows.append(MonteCarloRow(seed, believed, inertia, friction, m.settle_time_s, m.max_error_mm,
+                                  m.rms_error_mm, m.final_error_mm))
     return rows
 
 
@@ -139,7 +139,7 @@ def gains_batch(robot: RobotModel, move: Move, inertia_scale: float, points: lis
         margin = stability_margin(M_plant, M_model, gains.kp, gains.kv, 1.0 / CONTROL_RATE_HZ)
         try:
             m = metrics(simulate(plant, ComputedTorque(model, gains), reference), goal)
-            settle, error = m["settle_time_s"], m["max_error_mm"]
+            settle, error = m.settle_time_s, m.max_error_mm
         except ArmtwinError:  # the loop diverged: the margin says why
             settle, error = None, float("inf")
         rows.append(GainRow(omega, zeta, settle, error, margin))

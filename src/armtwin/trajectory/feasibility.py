@@ -34,36 +34,10 @@ def joint_peaks(dyn: DynamicsModel, traj: Trajectory) -> tuple[np.ndarray, np.nd
     return np.abs(traj.J_dot).max(axis=0), np.abs(traj.J_ddot).max(axis=0), np.abs(tau).max(axis=0)
 
 
-def feasibility(dyn: DynamicsModel, traj: Trajectory, payload_accel_limit: float | None = None) -> dict:
-    """Peaks of |J̇|, |J̈|, |τ| (rigid body + friction) per joint, their ratios to the limits, the charge's peak
-    acceleration, and whether every limit holds (to LIMIT_TOLERANCE)."""
-    robot = dyn.robot
-    speed, accel, torque = joint_peaks(dyn, traj)
-    charge = float(charge_acceleration(dyn, traj).max())
-    ratios = {"speed": speed / robot.limits.speed, "acceleration": accel / robot.drives.acceleration,
-              "torque": torque / dyn.drives.torque_limit}
-    ok = all(float(r.max()) <= LIMIT_TOLERANCE for r in ratios.values())
-    if payload_accel_limit is not None:
-        ok = ok and charge <= payload_accel_limit * LIMIT_TOLERANCE
-    return {
-        "duration_s": traj.duration,
-        "joints": {name: {"peak_speed_ratio": float(ratios["speed"][i]),
-                          "peak_accel_ratio": float(ratios["acceleration"][i]),
-                          "peak_torque_ratio": float(ratios["torque"][i]),
-                          "peak_torque_nm": float(torque[i])} for i, name in enumerate(JOINT_NAMES)},
-        "peak_speed_ratio": float(ratios["speed"].max()),
-        "peak_accel_ratio": float(ratios["acceleration"].max()),
-        "peak_torque_ratio": float(ratios["torque"].max()),
-        "peak_payload_accel": charge,
-        "payload_accel_limit": payload_accel_limit,
-        "feasible": bool(ok),
-    }
-
-
 @dataclass(frozen=True)
 class LimitCheck:
     """One limit a motion was judged against: the peak it asks and the limit, in SI `unit` (rad/s, rad/s²,
-    N·m, m/s, m/s²), at the joint where peak/limit is largest (None for a limit of the TCP)."""
+    N·m, m/s, m/s²), at `joint` (None for a limit of the TCP)."""
 
     name: str
     unit: str
@@ -78,6 +52,85 @@ class LimitCheck:
     @property
     def ok(self) -> bool:
         return self.ratio <= LIMIT_TOLERANCE
+
+
+@dataclass(frozen=True)
+class JointPeaks:
+    """One joint's peak |J̇|, |J̈| and |τ| (rigid body + friction), each against its limit."""
+
+    joint: str
+    speed: LimitCheck
+    acceleration: LimitCheck
+    torque: LimitCheck
+
+    def as_dict(self) -> dict:
+        return {"peak_speed_ratio": self.speed.ratio, "peak_accel_ratio": self.acceleration.ratio,
+                "peak_torque_ratio": self.torque.ratio, "peak_torque_nm": self.torque.peak}
+
+
+@dataclass(frozen=True)
+class Feasibility:
+    """What a trajectory of duration_s asks of the arm: the peaks of every joint against its limits, and the
+    charge's peak acceleration at the TCP (m/s²) against its limit (None: not judged)."""
+
+    duration_s: float
+    joints: tuple[JointPeaks, ...]
+    peak_payload_accel_m_s2: float
+    payload_accel_limit_m_s2: float | None = None
+
+    @property
+    def peak_speed_ratio(self) -> float:
+        return max(j.speed.ratio for j in self.joints)
+
+    @property
+    def peak_accel_ratio(self) -> float:
+        return max(j.acceleration.ratio for j in self.joints)
+
+    @property
+    def peak_torque_ratio(self) -> float:
+        return max(j.torque.ratio for j in self.joints)
+
+    def worst_joints(self) -> tuple[LimitCheck, LimitCheck, LimitCheck]:
+        """The joint speed, acceleration and torque checks of the joints where peak/limit is largest."""
+        return (max((j.speed for j in self.joints), key=lambda c: c.ratio),
+                max((j.acceleration for j in self.joints), key=lambda c: c.ratio),
+                max((j.torque for j in self.joints), key=lambda c: c.ratio))
+
+    @property
+    def payload_accel(self) -> LimitCheck | None:
+        """The charge's acceleration against its limit; None when no limit was given."""
+        if self.payload_accel_limit_m_s2 is None:
+            return None
+        return LimitCheck("charge acceleration", "m/s²", self.peak_payload_accel_m_s2, self.payload_accel_limit_m_s2)
+
+    @property
+    def feasible(self) -> bool:
+        """Every joint limit, and the charge's when given, holds to LIMIT_TOLERANCE."""
+        checks = [c for j in self.joints for c in (j.speed, j.acceleration, j.torque)]
+        if self.payload_accel is not None:
+            checks.append(self.payload_accel)
+        return all(c.ok for c in checks)
+
+    def as_dict(self) -> dict:
+        """The JSON object `armtwin plan joint/line --json` starts with."""
+        return {"duration_s": self.duration_s, "joints": {j.joint: j.as_dict() for j in self.joints},
+                "peak_speed_ratio": self.peak_speed_ratio, "peak_accel_ratio": self.peak_accel_ratio,
+                "peak_torque_ratio": self.peak_torque_ratio, "peak_payload_accel": self.peak_payload_accel_m_s2,
+                "payload_accel_limit": self.payload_accel_limit_m_s2, "feasible": self.feasible}
+
+
+def feasibility(dyn: DynamicsModel, traj: Trajectory, payload_accel_limit: float | None = None) -> Feasibility:
+    """Peaks of |J̇|, |J̈|, |τ| (rigid body + friction) per joint against the limits, and the charge's peak
+    acceleration against `payload_accel_limit` (m/s²) when given."""
+    speed, accel, torque = joint_peaks(dyn, traj)
+    limits = dyn.robot.limits.speed, dyn.robot.drives.acceleration, dyn.drives.torque_limit
+    joints = tuple(JointPeaks(name, LimitCheck("joint speed", "rad/s", float(speed[i]), float(limits[0][i]), name),
+                              LimitCheck("joint acceleration", "rad/s²", float(accel[i]), float(limits[1][i]), name),
+                              LimitCheck("motor torque", "N·m", float(torque[i]), float(limits[2][i]), name))
+                   for i, name in enumerate(JOINT_NAMES))
+    charge = float(charge_acceleration(dyn, traj).max())
+    return Feasibility(traj.duration, joints, charge,
+                       None if payload_accel_limit is None else float(payload_accel_limit))
 
 
 @dataclass(frozen=True)
@@ -96,27 +149,19 @@ class Judgement:
         return not self.broken
 
 
-def _worst_joint(name: str, unit: str, peaks: np.ndarray, limits: np.ndarray) -> LimitCheck:
-    i = int(np.argmax(peaks / limits))
-    return LimitCheck(name, unit, float(peaks[i]), float(limits[i]), JOINT_NAMES[i])
-
-
 def judge(dyn: DynamicsModel, traj: Trajectory, payload_accel_limit: float | None = None,
           tcp_speed_limit: float | None = None) -> Judgement:
-    """Judge a motion against the joint speeds, accelerations and motor torques, and, when given, the TCP
-    speed (m/s, a limit of L and C motion) and the charge's acceleration (m/s²)."""
-    speed, accel, torque = joint_peaks(dyn, traj)
-    checks = [_worst_joint("joint speed", "rad/s", speed, dyn.robot.limits.speed),
-              _worst_joint("joint acceleration", "rad/s²", accel, dyn.robot.drives.acceleration),
-              _worst_joint("motor torque", "N·m", torque, dyn.drives.torque_limit)]
+    """Judge a motion against the joint speeds, accelerations and motor torques (each at its worst joint), and,
+    when given, the TCP speed (m/s, a limit of L and C motion) and the charge's acceleration (m/s²)."""
+    report = feasibility(dyn, traj, payload_accel_limit)
+    checks = list(report.worst_joints())
     not_judged = []
     if tcp_speed_limit is None:
         not_judged.append("TCP speed (a limit of L and C motion only)")
     else:
         checks.append(LimitCheck("TCP speed", "m/s", float(tcp_speed(dyn, traj).max()), float(tcp_speed_limit)))
-    if payload_accel_limit is None:
+    if report.payload_accel is None:
         not_judged.append("charge acceleration (no charge, or no limit given)")
     else:
-        checks.append(LimitCheck("charge acceleration", "m/s²", float(charge_acceleration(dyn, traj).max()),
-                                 float(payload_accel_limit)))
+        checks.append(report.payload_accel)
     return Judgement(tuple(checks), tuple(not_judged))
