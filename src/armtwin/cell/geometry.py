@@ -8,6 +8,7 @@ file's frame (metres, binary or ASCII STL). Errors name the entry and the field.
 
 from __future__ import annotations
 
+import functools
 import struct
 from dataclasses import dataclass
 from importlib import resources
@@ -102,7 +103,16 @@ def _merged(corners: np.ndarray, file: str) -> Mesh:
 def arm_meshes(robot_name: str) -> dict[str, Mesh]:
     """FANUC's collision meshes of the R-2000iC/210F, one per link in its URDF frame (meshes/NOTICE); the iB has
     none published, so every R-2000i/210F variant uses the iC's."""
-    return {link: read_stl(mesh_file(robot_name, link)) for link in LINKS}
+    return {link: _shipped_mesh(mesh_file(robot_name, link)) for link in LINKS}
+
+
+@functools.lru_cache(maxsize=None)
+def _shipped_mesh(path: Path) -> Mesh:
+    """A mesh shipped with armtwin, read once per process (its arrays read-only: every collision world shares it)."""
+    mesh = read_stl(path)
+    mesh.vertices.setflags(write=False)
+    mesh.triangles.setflags(write=False)
+    return mesh
 
 
 def mesh_file(robot_name: str, link: str) -> Path:

@@ -226,12 +226,25 @@ def body_tree(robot: RobotModel, body: Body) -> SphereTree:
     if isinstance(body.shape, Sphere):
         return SphereTree(body.T_frame_body[:3, 3][None].copy(), np.array([body.shape.radius]),
                           np.array([-1]), np.array([-1]))
-    thinnest = float(np.min(body.shape.size)) if isinstance(body.shape, Box) else 2.0 * body.shape.radius
+    if isinstance(body.shape, Box):
+        return _primitive_tree("box", tuple(body.shape.size.tolist()), tuple(body.T_frame_body.ravel().tolist()))
+    return _primitive_tree("cylinder", (body.shape.radius, body.shape.length), tuple(body.T_frame_body.ravel().tolist()))
+
+
+@functools.lru_cache(maxsize=256)
+def _primitive_tree(kind: str, dimensions: tuple[float, ...], T_frame_body: tuple[float, ...]) -> SphereTree:
+    """The tree of a box (its full sizes, m) or cylinder (radius, length, m) placed at T_frame_body (16 numbers,
+    row by row), fitted once per process: every collision world of a cell carries the same tool."""
+    shape = Box(np.array(dimensions)) if kind == "box" else Cylinder(*dimensions)
+    T = np.array(T_frame_body).reshape(4, 4)
+    thinnest = float(np.min(shape.size)) if kind == "box" else 2.0 * shape.radius
     target = min(TARGET_RADIUS_M, 0.5 * thinnest)
     spacing = min(SURFACE_SPACING_M, 0.25 * target)
-    points = shape_points(body.shape, spacing)
-    return sphere_tree(points @ body.T_frame_body[:3, :3].T + body.T_frame_body[:3, 3], spacing, target,
-                       MAX_DEPTH + 4)
+    points = shape_points(shape, spacing)
+    tree = sphere_tree(points @ T[:3, :3].T + T[:3, 3], spacing, target, MAX_DEPTH + 4)
+    for array in (tree.centre, tree.radius, tree.left, tree.right):
+        array.setflags(write=False)
+    return tree
 
 
 def breadth_first(tree: SphereTree) -> tuple[np.ndarray, np.ndarray]:

@@ -15,6 +15,7 @@ left out (the meshes' housings overlap at J1/J2 and J2/J3 there by construction)
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import coal
@@ -97,6 +98,13 @@ def coal_shape(shape: Shape) -> coal.CollisionGeometry:
     return bvh
 
 
+@functools.lru_cache(maxsize=None)
+def link_bvh(robot_name: str, link: str) -> coal.CollisionGeometry:
+    """The OBBRSS tree of a link's mesh, built once per process and shared by every collision world (coal
+    only reads it)."""
+    return coal_shape(arm_meshes(robot_name)[link])
+
+
 def _se3(T: np.ndarray) -> pin.SE3:
     return pin.SE3(np.asarray(T[:3, :3]), np.asarray(T[:3, 3]))
 
@@ -146,7 +154,8 @@ def build_collision_model(robot: RobotModel, tool: Tool | None, geometry: CellGe
         else:
             _, C = _joint_frame(chain[link - 1].axis)
             joint, T = link, np.block([[C.T, np.zeros((3, 1))], [np.zeros((1, 3)), np.ones((1, 1))]]) @ body.T_frame_body
-        geom.addGeometryObject(pin.GeometryObject(body.name, joint, _se3(T), coal_shape(body.shape)))
+        shape = link_bvh(robot.name, body.name) if body.name in LINKS else coal_shape(body.shape)
+        geom.addGeometryObject(pin.GeometryObject(body.name, joint, _se3(T), shape))
         names.append(body.name)
         links.append(link)
     obstacles = list(geometry.obstacles_in(states or {}))
