@@ -22,6 +22,7 @@ from armtwin.conventions import deg_to_rad, pose_to_xyzwpr, rad_to_deg, xyzwpr_t
 from armtwin.errors import InputError
 from armtwin.kinematics import Config, fk, ik_batch
 from armtwin.model.robot import RobotModel, Tool
+from armtwin.spatial import so3_log
 from armtwin.tp.ast import Program
 from armtwin.tp.expressions import Position, Registers
 from armtwin.tp.faults import ProgramFault
@@ -265,10 +266,8 @@ def build_move(m: Motion, target: Target, J_from, J_to, robot: RobotModel, frame
         mm_s = max_mm_s
     elif quantity == "time":
         T0 = fk(robot, J_from, frames.tool())
-        from scipy.spatial.transform import Rotation
-
         length = float(np.linalg.norm(pose[:3, 3] - T0[:3, 3]))
-        angle = float(np.linalg.norm(Rotation.from_matrix(T0[:3, :3].T @ pose[:3, :3]).as_rotvec()))
+        angle = float(np.linalg.norm(so3_log(T0[:3, :3].T @ pose[:3, :3])))
         mm_s = linear_speed_for_time(length, angle, speed.si(value), max_mm_s, LinearSpeed.mm_s(100.0))
     else:
         raise ProgramFault(f"an {m.kind} move takes mm/sec, cm/min, inch/min or sec, not {speed.unit}")

@@ -19,6 +19,7 @@ from armtwin.errors import Infeasible, InputError
 from armtwin.kinematics import config_of, fk, ik_batch, singularity_distances
 from armtwin.kinematics.continuity import first_jump
 from armtwin.model.robot import RobotModel, Tool
+from armtwin.spatial import so3_exp, so3_log
 from armtwin.trajectory.profiles import Trapezoid
 from armtwin.trajectory.trajectory import DEFAULT_RATE_HZ, Trajectory, times
 
@@ -60,18 +61,14 @@ class LinearSpeed:
 
 
 def _relative_rotvec(R0: np.ndarray, R1: np.ndarray) -> np.ndarray:
-    """The rotation vector of R0ᵀ·R1 (scipy's, imported on use: at import it would add 0.2 s to every CLI call)."""
-    from scipy.spatial.transform import Rotation
-
-    return Rotation.from_matrix(R0.T @ R1).as_rotvec()
+    """The rotation vector of R0ᵀ·R1."""
+    return so3_log(R0.T @ R1)
 
 
 def _slerp(R0: np.ndarray, R1: np.ndarray, s: np.ndarray) -> np.ndarray:
     """R(s) = R0·exp(s·log(R0ᵀR1)), the constant-rate rotation from R0 to R1."""
-    from scipy.spatial.transform import Rotation
-
     w = _relative_rotvec(R0, R1)
-    return R0 @ Rotation.from_rotvec(s[:, None] * w).as_matrix()
+    return R0 @ so3_exp(s[:, None] * w)
 
 
 def _poses(p: np.ndarray, R: np.ndarray) -> np.ndarray:
