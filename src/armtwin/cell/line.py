@@ -16,7 +16,6 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-import simpy
 
 from armtwin.errors import InputError
 
@@ -129,7 +128,9 @@ class _Occupancy:
 
 
 def simulate_line(spec: LineSpec, robot: RobotTimes, charge_kg: float, seed: int = 1) -> LineResult:
-    """Run the line for a shift and measure it."""
+    """Run the line for a shift and measure it (simpy, imported here: loading a cell does not need it)."""
+    import simpy
+
     env = simpy.Environment()
     rng = np.random.default_rng(seed)
     warm, end = spec.warmup_h * 3600.0, spec.shift_h * 3600.0

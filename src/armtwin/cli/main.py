@@ -30,7 +30,6 @@ from armtwin.cli.cell import clearance_line, stopped_by_cell
 from armtwin.kinematics import config_of, fk, ik
 from armtwin.model import builtin_robots, load_robot
 from armtwin.model.robot import JOINT_NAMES, RobotModel
-from armtwin.model.urdf import to_urdf
 
 HELP = {"help_option_names": ["-h", "--help"]}
 #: Groups whose modules import heavy packages load when used (`armtwin fk` answers without them).
@@ -215,6 +214,8 @@ def robot_urdf(
     output: Optional[Path] = typer.Option(None, "-o", "--output", help="write to this file instead of stdout"),
 ):
     """Export the model as URDF (serial joints J1..J6, q3 = J3 + J2), loadable by pinocchio and ROS."""
+    from armtwin.model.urdf import to_urdf
+
     model = load_robot(robot)
     text = to_urdf(model, parse.tool(model, tool))
     if output is None:

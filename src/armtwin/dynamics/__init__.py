@@ -4,27 +4,14 @@ Models are built from the armtwin RobotModel (`build_dynamics`); link inertials 
 URDF or from the thesis's shape-based estimate (`thesis_inertials`).
 """
 
-from armtwin.dynamics.algorithms import (
-    aba,
-    coriolis_matrix,
-    crba,
-    forward_dynamics,
-    friction,
-    gravity,
-    inverse_dynamics,
-    rnea,
-    tcp_acceleration,
-    tcp_jacobian,
-)
-from armtwin.dynamics.inertia import (
-    INERTIAL_SOURCES,
-    LinkShape,
-    THESIS_SHAPES,
-    THESIS_TOTAL_MASS_KG,
-    thesis_inertials,
-    with_inertials,
-)
-from armtwin.dynamics.model import STANDARD_GRAVITY, DynamicsModel, Payload, build_dynamics, set_payload, with_changes
+from armtwin.lazy import lazy_exports
+
+lazy_exports(__name__, {"algorithms": ("aba", "coriolis_matrix", "crba", "forward_dynamics", "friction", "gravity",
+                                       "inverse_dynamics", "rnea", "tcp_acceleration", "tcp_jacobian"),
+                        "inertia": ("INERTIAL_SOURCES", "LinkShape", "THESIS_SHAPES", "THESIS_TOTAL_MASS_KG",
+                                    "thesis_inertials", "with_inertials"),
+                        "model": ("STANDARD_GRAVITY", "DynamicsModel", "Payload", "build_dynamics", "set_payload",
+                                  "with_changes")})
 
 __all__ = ["DynamicsModel", "INERTIAL_SOURCES", "LinkShape", "Payload", "STANDARD_GRAVITY", "THESIS_SHAPES", "THESIS_TOTAL_MASS_KG",
            "aba", "build_dynamics", "coriolis_matrix", "crba", "forward_dynamics", "friction", "gravity",
