@@ -1,9 +1,14 @@
-"""CLI start-up: wall time of `armtwin fk`, `ik`, `simulate` and `tp check`, cold (no compiled kernels on disk:
-numba compiles them, and the command says so) and warm (the kernels load from the disk cache), against a bare
-`python -c "import numpy"` in the same run (what any numpy program pays before it does anything).
+"""CLI start-up: wall time and CPU time (user + sys of the child) of `armtwin fk`, `ik`, `simulate` and
+`tp check`, cold (no compiled kernels on disk: numba compiles them, and the command says so) and warm (the
+kernels load from the disk cache), against a bare `python -c "import numpy"` in the same run (what any numpy
+program pays before it does anything), each warm time also as a ratio to it.
 
-Run: make bench, or python benchmarks/cli.py [--json] [--repeats N]. Each command gets an empty cache folder
-of its own (NUMBA_CACHE_DIR), so its first run is cold and the cache of the installed package is left alone.
+Run: make bench, or python benchmarks/cli.py [--json] [--repeats N] [--no-bytecode-cache]. Each command gets
+an empty cache folder of its own (NUMBA_CACHE_DIR), so its first run is cold and the cache of the installed
+package is left alone. Python writes and reads its bytecode cache (__pycache__) as on any installation, also
+where the environment sets PYTHONDONTWRITEBYTECODE; --no-bytecode-cache keeps that setting (then every run
+compiles armtwin's sources anew: about 0.1 s more per command). The best of the warm runs counts, for wall
+and CPU time each: on a shared machine the CPU time is the steadier of the two.
 """
 
 from __future__ import annotations
@@ -11,10 +16,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from common import print_table
@@ -30,36 +37,58 @@ COMMANDS = {
 WARM_TARGET_S = 1.5
 
 
-def wall_time(argv: list[str], env: dict) -> tuple[float, str]:
-    """Wall time (s) of one process, and its stderr."""
+@dataclass(frozen=True)
+class Run:
+    """One finished process: its wall time (s), its CPU time (user + sys, s) and its stderr."""
+
+    wall_s: float
+    cpu_s: float
+    stderr: str
+
+
+def run(argv: list[str], env: dict) -> Run:
+    """Run one process to its end and time it."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     done = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=600)
     elapsed = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
         raise SystemExit(f"{' '.join(argv)} failed ({done.returncode}): {done.stderr.strip()}")
-    return elapsed, done.stderr
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return Run(elapsed, cpu, done.stderr)
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--json", action="store_true", help="print one JSON line")
     parser.add_argument("--repeats", type=int, default=3, help="warm runs per command (the best counts)")
+    parser.add_argument("--no-bytecode-cache", action="store_true",
+                        help="keep PYTHONDONTWRITEBYTECODE as the environment has it")
     args = parser.parse_args()
     armtwin = [sys.executable, "-m", "armtwin"]
-    result: dict = {}
-    result["python_import_numpy_s"] = min(wall_time([sys.executable, "-c", "import numpy"], dict(os.environ))[0]
-                                          for _ in range(args.repeats))
+    base = dict(os.environ)
+    if not args.no_bytecode_cache:
+        base.pop("PYTHONDONTWRITEBYTECODE", None)
+    result: dict = {"bytecode_cached": "PYTHONDONTWRITEBYTECODE" not in base}
+    numpy_runs = [run([sys.executable, "-c", "import numpy"], base) for _ in range(args.repeats)]
+    result["python_import_numpy_s"] = min(r.wall_s for r in numpy_runs)
+    result["python_import_numpy_cpu_s"] = min(r.cpu_s for r in numpy_runs)
     for name, words in COMMANDS.items():
         with tempfile.TemporaryDirectory() as cache:  # each command starts cold: nothing compiled yet
-            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-            cold, stderr = wall_time(armtwin + words, env)
-            warm = [wall_time(armtwin + words, env) for _ in range(args.repeats)]
-        result[f"{name}_cold_s"] = cold
-        result[f"{name}_cold_announced"] = "compiling" in stderr
-        result[f"{name}_warm_s"] = min(t for t, _ in warm)
-        result[f"{name}_warm_silent"] = not any("compiling" in err for _, err in warm)
+            env = dict(base, NUMBA_CACHE_DIR=cache)
+            cold = run(armtwin + words, env)
+            warm = [run(armtwin + words, env) for _ in range(args.repeats)]
+        result[f"{name}_cold_s"] = cold.wall_s
+        result[f"{name}_cold_cpu_s"] = cold.cpu_s
+        result[f"{name}_cold_announced"] = "compiling" in cold.stderr
+        result[f"{name}_warm_s"] = min(r.wall_s for r in warm)
+        result[f"{name}_warm_cpu_s"] = min(r.cpu_s for r in warm)
+        result[f"{name}_warm_vs_numpy"] = result[f"{name}_warm_s"] / result["python_import_numpy_s"]
+        result[f"{name}_warm_silent"] = not any("compiling" in r.stderr for r in warm)
     warm_times = [v for k, v in result.items() if k.endswith("_warm_s")]
     result["slowest_warm_s"] = max(warm_times)
+    result["slowest_warm_cpu_s"] = max(v for k, v in result.items() if k.endswith("_warm_cpu_s"))
     result["warm_within_target"] = max(warm_times) <= WARM_TARGET_S
     if args.json:
         print(json.dumps(result))
