@@ -9,6 +9,10 @@ package is left alone. Python writes and reads its bytecode cache (__pycache__) 
 where the environment sets PYTHONDONTWRITEBYTECODE; --no-bytecode-cache keeps that setting (then every run
 compiles armtwin's sources anew: about 0.1 s more per command). The best of the warm runs counts, for wall
 and CPU time each: on a shared machine the CPU time is the steadier of the two.
+
+--before SRC (the src folder of another checkout, e.g. a git worktree of an earlier commit) also times that
+armtwin warm, each of its runs beside one of this armtwin's in turn, so both see the same load, and reports
+`*_before_warm_s`, `*_before_warm_cpu_s` and the ratio `*_warm_cpu_vs_before`.
 """
 
 from __future__ import annotations
@@ -65,6 +69,7 @@ def main() -> int:
     parser.add_argument("--repeats", type=int, default=3, help="warm runs per command (the best counts)")
     parser.add_argument("--no-bytecode-cache", action="store_true",
                         help="keep PYTHONDONTWRITEBYTECODE as the environment has it")
+    parser.add_argument("--before", type=Path, help="src folder of an earlier armtwin to time beside this one")
     args = parser.parse_args()
     armtwin = [sys.executable, "-m", "armtwin"]
     base = dict(os.environ)
@@ -75,10 +80,18 @@ def main() -> int:
     result["python_import_numpy_s"] = min(r.wall_s for r in numpy_runs)
     result["python_import_numpy_cpu_s"] = min(r.cpu_s for r in numpy_runs)
     for name, words in COMMANDS.items():
-        with tempfile.TemporaryDirectory() as cache:  # each command starts cold: nothing compiled yet
-            env = dict(base, NUMBA_CACHE_DIR=cache)
+        with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as before_cache:
+            env = dict(base, NUMBA_CACHE_DIR=cache)  # each command starts cold: nothing compiled yet
             cold = run(armtwin + words, env)
-            warm = [run(armtwin + words, env) for _ in range(args.repeats)]
+            if args.before is None:
+                warm = [run(armtwin + words, env) for _ in range(args.repeats)]
+            else:
+                before_env = dict(base, NUMBA_CACHE_DIR=before_cache, PYTHONPATH=str(args.before.resolve()))
+                run(armtwin + words, before_env)  # its cold run
+                pairs = [(run(armtwin + words, before_env), run(armtwin + words, env)) for _ in range(args.repeats)]
+                warm = [after for _, after in pairs]
+                result[f"{name}_before_warm_s"] = min(b.wall_s for b, _ in pairs)
+                result[f"{name}_before_warm_cpu_s"] = min(b.cpu_s for b, _ in pairs)
         result[f"{name}_cold_s"] = cold.wall_s
         result[f"{name}_cold_cpu_s"] = cold.cpu_s
         result[f"{name}_cold_announced"] = "compiling" in cold.stderr
@@ -86,9 +99,11 @@ def main() -> int:
         result[f"{name}_warm_cpu_s"] = min(r.cpu_s for r in warm)
         result[f"{name}_warm_vs_numpy"] = result[f"{name}_warm_s"] / result["python_import_numpy_s"]
         result[f"{name}_warm_silent"] = not any("compiling" in r.stderr for r in warm)
-    warm_times = [v for k, v in result.items() if k.endswith("_warm_s")]
+        if args.before is not None:
+            result[f"{name}_warm_cpu_vs_before"] = result[f"{name}_warm_cpu_s"] / result[f"{name}_before_warm_cpu_s"]
+    warm_times = [v for k, v in result.items() if k.endswith("_warm_s") and "_before_" not in k]
     result["slowest_warm_s"] = max(warm_times)
-    result["slowest_warm_cpu_s"] = max(v for k, v in result.items() if k.endswith("_warm_cpu_s"))
+    result["slowest_warm_cpu_s"] = max(v for k, v in result.items() if k.endswith("_warm_cpu_s") and "_before_" not in k)
     result["warm_within_target"] = max(warm_times) <= WARM_TARGET_S
     if args.json:
         print(json.dumps(result))
