@@ -108,13 +108,24 @@ def test_io_script_errors_name_the_rule(tmp_path):
 
 
 def test_clearance_follows_the_stations_states(cycle, tmp_path):
-    from armtwin.cell.cycle_clearance import cycle_clearance
+    from armtwin.cell.collision import path_clearance
+    from armtwin.cell.cycle_clearance import CycleClearance, cycle_clearance
+    from armtwin.cell.verdicts import motion_verdicts
+    from armtwin.cell.world import build_collision_model
 
     cell = load_cell()
+    robot = resolve().robot
     checked = cycle_clearance(cycle, cell)
     assert checked.collisions == 0
-    assert 0.0 < checked.closest.min_clearance_m < 0.1
+    closest = checked.closest
+    assert 0.0 < closest.clearance.min_clearance_m < 0.1
     assert len(checked.motions) == len(cycle.run.motions)
+    # each motion holds the PathClearance of its own motion in the world of its stations' states
+    start, traj = next((s, tr) for s, tr in cycle.run.motions if s == closest.start_s)
+    world = build_collision_model(robot, robot.tool(cell.tool), cell.geometry, dict(closest.states),
+                                  charge=closest.holding)
+    assert closest.clearance == path_clearance(world, world.create_data(), traj.J, t=traj.t + start)
+    assert closest.start_s <= closest.clearance.t_s <= closest.end_s
     closed = [m for m in checked.motions if dict(m.states)["press"] == "closed"]
     assert closed and {m.program for m in closed} == {"GRIP_CHG"}  # the press forms while the gripper changes
     # the same motions with the press taken as closed throughout: task 1's place motions hit the closed mould
@@ -125,12 +136,15 @@ def test_clearance_follows_the_stations_states(cycle, tmp_path):
     busy = cell.station("press").signal("busy")
     shut = replace(cycle.io, initial={**cycle.io.initial, busy: 1.0})
     events = [e for e in cycle.events if e[1][:2] != busy]
-    robot = resolve().robot
     place = [(start, traj) for start, traj in cycle.run.motions if cycle.charge.grip_s < start < cycle.charge.release_s]
     hit = motion_clearances(cell, robot, robot.tool(cell.tool), cycle.run.trace, place, shut, events)
     assert all(dict(m.states)["press"] == "closed" for m in hit)
-    closest = min(hit, key=lambda m: m.min_clearance_m)
-    assert closest.min_clearance_m <= 0.0 and "upper_mould_closed" in closest.pair
+    summary = CycleClearance(hit, cell.geometry.clearance)
+    assert summary.closest.clearance.min_clearance_m <= 0.0 and "upper_mould_closed" in summary.closest.clearance.pair
+    # the report's counts are the verdicts' own: the same motions collide, the same ones break the clearance
+    verdicts = motion_verdicts(cell, hit)
+    assert summary.collisions == sum(v.code == "collision" for v in verdicts) > 0
+    assert [m.line for m in summary.below_clearance] == [v.line for v in verdicts]
 
 
 def test_the_thesis_points_are_read_from_the_programs_pos(tmp_path):

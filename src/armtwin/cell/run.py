@@ -78,8 +78,8 @@ class CellRun:
                       "line_utilisation": {st.name: st.utilisation for st in self.line.stations}})
         if self.clearance is not None:
             closest = self.clearance.closest
-            m.update({"collisions": self.clearance.collisions, "min_clearance_mm": float(closest.min_clearance_m) * 1000.0,
-                      "min_clearance_pair": list(closest.pair), "min_clearance_line": closest.line,
+            m.update({"collisions": self.clearance.collisions, "min_clearance_mm": float(closest.clearance.min_clearance_m) * 1000.0,
+                      "min_clearance_pair": list(closest.clearance.pair), "min_clearance_line": closest.line,
                       "min_clearance_program": closest.program,
                       "cell_clearance_mm": self.clearance.clearance_m * 1000.0})
         m["critical_path"] = [{"resource": a.resource, "activity": a.name, "start_s": a.start_s, "end_s": a.end_s}
@@ -153,11 +153,11 @@ def run_cell(setting: Setting, program: Path | None = None, io_path: Path | None
 
         checked = cycle_clearance(cycle, cell)
         closest = checked.closest
-        where = f"{closest.program} line {closest.line} {closest.text}: {' / '.join(closest.pair)}"
+        where = f"{closest.program} line {closest.line} {closest.text}: {' / '.join(closest.clearance.pair)}"
         verdicts.append(Verdict("no collision along the cycle", float(checked.collisions), 0.0, "motions",
                                 checked.collisions == 0, "every motion line, the stations in their state then"))
-        verdicts.append(Verdict("minimum clearance along the cycle", closest.min_clearance_m * 1000.0,
-                                checked.clearance_m * 1000.0, "mm", closest.min_clearance_m >= checked.clearance_m,
+        verdicts.append(Verdict("minimum clearance along the cycle", closest.clearance.min_clearance_m * 1000.0,
+                                checked.clearance_m * 1000.0, "mm", closest.clearance.min_clearance_m >= checked.clearance_m,
                                 where, at_least=True))
     result = None
     if line and cell.line is not None:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armtwin.cell.cell_io import CellIO, Event, signal_at
-from armtwin.cell.collision import compute_distances, path_clearance
+from armtwin.cell.collision import PathClearance, compute_distances, path_clearance
 from armtwin.cell.model import Cell
 from armtwin.cell.stations import GRIPPER_ROLES, STATE_SIGNAL, working_states
 from armtwin.cell.world import build_collision_model, zone_world
@@ -28,8 +28,8 @@ from armtwin.model.robot import RobotModel, Tool
 @dataclass(frozen=True)
 class MotionClearance:
     """One motion: where it runs (program, file line, TP line number, text, start and end s), the stations'
-    states and whether a body is held, the exact minimum clearance (m) with its pair and when (s), and the bound
-    that holds along the whole motion (m)."""
+    states and whether a body is held, and its clearance along the motion (cell/collision.py's PathClearance:
+    the exact minimum with its pair and time in the cycle, the bound that holds along the whole motion)."""
 
     program: str
     line: int
@@ -39,18 +39,7 @@ class MotionClearance:
     end_s: float
     states: tuple[tuple[str, str], ...]
     holding: bool
-    min_clearance_m: float
-    pair: tuple[str, str]
-    t_s: float
-    bound_m: float
-
-    @property
-    def collision_free(self) -> bool:
-        return self.min_clearance_m > 0.0 and self.bound_m > 0.0
-
-    def keeps(self, clearance_m: float) -> bool:
-        """True when the clearance holds everywhere along the motion, bound included."""
-        return self.bound_m >= clearance_m
+    clearance: PathClearance
 
 
 @dataclass(frozen=True)
@@ -109,19 +98,18 @@ def motion_clearances(cell: Cell, robot: RobotModel, tool: Tool | None, trace, m
             worlds[states, holding] = (world, world.create_data())
         world, data = worlds[states, holding]
         c = path_clearance(world, data, traj.J, t=traj.t + start, exact_minimum=exact_minimum)
-        t_hit = float(c.t_s) if c.t_s is not None else start
-        entry = next((e for e in lines if e.start - 1e-9 <= t_hit <= e.end + 1e-9),
+        entry = next((e for e in lines if e.start - 1e-9 <= c.t_s <= e.end + 1e-9),
                      min(trace, key=lambda e: abs(e.start - start)))
         out.append(MotionClearance(entry.program, entry.line, entry.number, entry.text.strip(), start,
-                                   start + traj.duration, states, holding, c.min_clearance_m, c.pair, t_hit, c.bound_m))
+                                   start + traj.duration, states, holding, c))
     return tuple(out)
 
 
 def motion_verdicts(cell: Cell, clearances: tuple[MotionClearance, ...]) -> list[LineVerdict]:
     """Errors for the motions that collide or pass closer than the cell's clearance."""
-    return [LineVerdict(m.line, m.number, m.text, "collision" if not m.collision_free else "clearance", m.pair,
-                        min(m.min_clearance_m, m.bound_m), m.t_s)
-            for m in clearances if not m.keeps(cell.geometry.clearance)]
+    return [LineVerdict(m.line, m.number, m.text, "clearance" if m.clearance.collision_free else "collision",
+                        m.clearance.pair, min(m.clearance.min_clearance_m, m.clearance.bound_m), m.clearance.t_s)
+            for m in clearances if not m.clearance.keeps(cell.geometry.clearance)]
 
 
 def zone_verdicts(cell: Cell, robot: RobotModel, trace, motions, J0) -> list[LineVerdict]:

@@ -97,15 +97,17 @@ def clearance_figure(clearance, path: Path) -> Path:
     """The smallest clearance of each motion line against time, the cell's clearance and contact."""
     fig, ax = new_figure((11, 3.8))
     for m in clearance.motions:
-        colour = "red" if m.min_clearance_m < clearance.clearance_m else "C0"
+        colour = "C0" if m.clearance.keeps(clearance.clearance_m) else "red"
         end = max(m.end_s, m.start_s + 0.05)
-        ax.plot([m.start_s, end], [m.min_clearance_m * 1000.0] * 2, color=colour, lw=3, solid_capstyle="butt")
+        ax.plot([m.start_s, end], [m.clearance.min_clearance_m * 1000.0] * 2, color=colour, lw=3,
+                solid_capstyle="butt")
     ax.axhline(clearance.clearance_m * 1000.0, color="red", ls="--", lw=0.9,
                label=f"the cell's clearance {clearance.clearance_m * 1000:g} mm")
     ax.axhline(0.0, color="black", lw=0.8)
     closest = clearance.closest
-    ax.annotate(f"{closest.min_clearance_m * 1000:.1f} mm, {' / '.join(closest.pair)}\n{closest.program} line "
-                f"{closest.line}", (closest.start_s, closest.min_clearance_m * 1000.0), xytext=(10, 25),
+    c = closest.clearance
+    ax.annotate(f"{c.min_clearance_m * 1000:.1f} mm, {' / '.join(c.pair)}\n{closest.program} line "
+                f"{closest.line}", (closest.start_s, c.min_clearance_m * 1000.0), xytext=(10, 25),
                 textcoords="offset points", fontsize=8, arrowprops={"arrowstyle": "->"})
     label_axes(ax, "time in the cycle (s)", "min clearance (mm)",
           "clearance along the cycle: each motion line's closest approach (exact, on the meshes)", {"fontsize": 8},
