@@ -18,7 +18,7 @@ from pathlib import Path
 
 from armtwin.cell.stations import Signal, StationRule, station_rules
 from armtwin.errors import InputError
-from armtwin.tp.io_script import parse_signal, read_script
+from armtwin.tp.io_script import parse_port, read_script
 
 _SET = re.compile(r"^([A-Z]+)\[(\d+)(?::[^\]]*)?\]=(ON|OFF)$")
 #: The [signals] table of the I/O script: the signals the charge's cooling and the line model are timed by.
@@ -55,11 +55,6 @@ class CellIO:
         return IOScript(dict(self.initial), tuple(IORule(r.when, r.then, r.after_s) for r in self.rules))
 
 
-def _port(text, where: str) -> tuple[str, int]:
-    port, index, _ = parse_signal(f"{text}=ON", where)
-    return port, index
-
-
 def load_cell_io(cell, path: Path | None) -> CellIO:
     """The cell's stations' rules and the I/O script at `path` (None: the stations alone)."""
     stations = tuple(rule for s in cell.stations for rule in station_rules(s))
@@ -76,7 +71,7 @@ def load_cell_io(cell, path: Path | None) -> CellIO:
     unknown = set(script.signals) - set(SIGNALS)
     if unknown:
         raise InputError(f"{path}: signals: unknown name(s) {', '.join(sorted(unknown))} (known: {', '.join(SIGNALS)})")
-    signals = {key: _port(value, f"{path}: signals.{key}") for key, value in script.signals.items()}
+    signals = {key: parse_port(value, f"{path}: signals.{key}") for key, value in script.signals.items()}
     return CellIO(script.initial, stations + rules, signals, str(path))
 
 

@@ -20,21 +20,33 @@ from pathlib import Path
 
 from armtwin.errors import InputError
 
-_SIGNAL = re.compile(r"^\s*([A-Z]+)\[(\d+)\]\s*=\s*(ON|OFF|-?\d+(?:\.\d+)?)\s*$")
+_PORT = re.compile(r"^\s*([A-Z]+)\[(\d+)\]\s*$")
+_SIGNAL = re.compile(r"^\s*([A-Z]+\[\d+\])\s*=\s*(ON|OFF|-?\d+(?:\.\d+)?)\s*$")
 #: The ports a rule may name (tp-format.md §3, I/O).
 PORTS = ("DI", "DO", "RI", "RO", "UI", "UO", "SI", "SO", "GI", "GO", "AI", "AO", "WI", "WO", "F", "M")
 
 
-def parse_signal(text: str, where: str) -> tuple[str, int, float]:
-    m = _SIGNAL.match(text)
+def parse_port(text: str, where: str) -> tuple[str, int]:
+    """The port and number of a signal written like DI[100]; InputError naming `where` otherwise."""
+    m = _PORT.match(text) if isinstance(text, str) else None
     if not m:
-        raise InputError(f"{where}: {text!r} is not a signal assignment like DI[100]=ON or GI[3]=7")
-    port, index, value = m.groups()
+        raise InputError(f"{where}: {text!r} is not a signal like DI[100] or GI[3]")
+    port, index = m.groups()
     if port not in PORTS:
         raise InputError(f"{where}: {port} is not an I/O port ({', '.join(PORTS)})")
     if int(index) < 1:
         raise InputError(f"{where}: {port}[{index}]: I/O numbers start at 1")
-    return port, int(index), 1.0 if value == "ON" else 0.0 if value == "OFF" else float(value)
+    return port, int(index)
+
+
+def parse_signal(text: str, where: str) -> tuple[str, int, float]:
+    """The port, number and value of an assignment like DI[100]=ON or GI[3]=7 (ON 1.0, OFF 0.0)."""
+    m = _SIGNAL.match(text)
+    if not m:
+        raise InputError(f"{where}: {text!r} is not a signal assignment like DI[100]=ON or GI[3]=7")
+    port_text, value = m.groups()
+    port, index = parse_port(port_text, where)
+    return port, index, 1.0 if value == "ON" else 0.0 if value == "OFF" else float(value)
 
 
 @dataclass(frozen=True)
