@@ -161,17 +161,26 @@ thesis_point_interval_s = 2
 
 
 @pytest.mark.parametrize("extra, field", [
-    ('[[obstacle]]\nname = "p"\nshape = "cone"\nsize_mm = [1, 2]\npose = [0, 0, 0, 0, 0, 0]', "obstacle[0] (p).shape"),
-    ('[[obstacle]]\nname = "p"\nshape = "box"\nsize_mm = [1, 2]\npose = [0, 0, 0, 0, 0, 0]', "obstacle[0] (p).size_mm"),
-    ('[[obstacle]]\nname = "p"\nshape = "box"\nsize_mm = [1, 2, -3]\npose = [0, 0, 0, 0, 0, 0]', "obstacle[0] (p).size_mm"),
-    ('[[obstacle]]\nname = "p"\nshape = "sphere"\nsize_mm = [10]', "obstacle[0] (p).pose"),
-    ('[[obstacle]]\nname = "p"\nshape = "mesh"\nfile = "nowhere.stl"\npose = [0, 0, 0, 0, 0, 0]', "obstacle[0] (p).file"),
+    ('[[obstacle]]\nname = "p"\nshape = "cone"\nsize_mm = [1, 2]\npose = [0, 0, 0, 0, 0, 0]', "obstacle[1] (p).shape"),
+    ('[[obstacle]]\nname = "p"\nshape = "box"\nsize_mm = [1, 2]\npose = [0, 0, 0, 0, 0, 0]', "obstacle[1] (p).size_mm"),
+    ('[[obstacle]]\nname = "p"\nshape = "box"\nsize_mm = [1, 2, -3]\npose = [0, 0, 0, 0, 0, 0]', "obstacle[1] (p).size_mm"),
+    ('[[obstacle]]\nname = "p"\nshape = "sphere"\nsize_mm = [10]', "obstacle[1] (p).pose"),
+    ('[[obstacle]]\nname = "p"\nshape = "mesh"\nfile = "nowhere.stl"\npose = [0, 0, 0, 0, 0, 0]', "obstacle[1] (p).file"),
     ('[[obstacle]]\nname = "p"\nshape = "sphere"\nsize_mm = [10]\npose = [0, 0, 0, 0, 0, 0]\nstation = "x"',
-     "obstacle (p).station"),
-    ('[[station]]\nname = "s"\nkind = "robot"', "station[0] (s).kind"),
-    ('[[station]]\nname = "s"\nkind = "press"\nsignals = { close = "DX[1]" }', "station[0] (s).signals.close"),
-    ('[[station]]\nname = "s"\nkind = "press"\npositions = ["Q"]', "station[0] (s).positions"),
-    ('[[station]]\nname = "s"\nkind = "press"\nstates = ["open"]\nstate = "shut"', "station[0] (s).state"),
+     "obstacle[1] (p).station"),
+    ('[[station]]\nname = "s"\nkind = "robot"', "station[1] (s).kind"),
+    ('[[station]]\nname = "s"\nkind = "press"\nsignals = { close = "DX[1]" }', "station[1] (s).signals.close"),
+    ('[[station]]\nname = "s"\nkind = "press"\npositions = ["Q"]', "station[1] (s).positions"),
+    ('[[station]]\nname = "s"\nkind = "press"\nstates = ["open"]\nstate = "shut"', "station[1] (s).state"),
+    # every array of tables counts its entries from 1: the second entry is [2]
+    ('[[obstacle]]\nname = "p"\nshape = "sphere"\nsize_mm = [10]\npose = [0, 0, 0, 0, 0, 0]\n'
+     '[[obstacle]]\nname = "q"\nshape = "box"\nsize_mm = [1, 2]\npose = [0, 0, 0, 0, 0, 0]', "obstacle[2] (q).size_mm"),
+    ('[[obstacle]]\nname = "p"\nshape = "sphere"\nsize_mm = [10]\npose = [0, 0, 0, 0, 0, 0]\n'
+     '[[obstacle]]\nname = "q"\nshape = "sphere"\nsize_mm = [10]\npose = [0, 0, 0, 0, 0, 0]\nstation = "x"',
+     "obstacle[2] (q).station"),
+    ('[[tool_shape]]\nname = "t"\nshape = "sphere"\nsize_mm = [10]\npose = [0, 0, 0, 0, 0, 0]\n'
+     '[[tool_shape]]\nname = "u"\nshape = "cone"\nsize_mm = [10]\npose = [0, 0, 0, 0, 0, 0]', "tool_shape[2] (u).shape"),
+    ('[[station]]\nname = "s"\nkind = "press"\n[[station]]\nname = "r"\nkind = "robot"', "station[2] (r).kind"),
 ])
 def test_a_malformed_cell_names_the_entry_and_field(extra, field):
     with pytest.raises(RobotFileError) as info:

@@ -78,9 +78,9 @@ def test_an_io_script_that_times_a_station_is_refused(tmp_path):
 
 
 def test_station_timing_is_complete_and_used(tmp_path):
-    with pytest.raises(RobotFileError, match=r"station\[1\] \(press\)\.timing_s\.form: missing"):
+    with pytest.raises(RobotFileError, match=r"station\[2\] \(press\)\.timing_s\.form: missing"):
         resolve(None, str(_cell_with(tmp_path, "form = 45.0, ", "")))
-    with pytest.raises(RobotFileError, match=r"station\[2\] \(conveyor_3\)\.timing_s\.carry: used by no rule"):
+    with pytest.raises(RobotFileError, match=r"station\[3\] \(conveyor_3\)\.timing_s\.carry: used by no rule"):
         resolve(None, str(_cell_with(tmp_path, 'signals = { run = "DO[107]", running = "DI[107]" }\n', "")))
     with pytest.raises(RobotFileError, match=r"timing_s\.index: used by no rule.*no phase 'index'"):
         resolve(None, str(_cell_with(tmp_path, "carry = 8.0", "carry = 8.0, index = 2.0")))

@@ -88,15 +88,15 @@ def test_the_cell_file_holds_the_schedules_and_refuses_bad_ones(tmp_path):
     schedules = load_cell(path).payloads
     assert sorted(schedules) == [1, 2] and schedules[2].mass_kg == 175.0
     assert schedules[2].com_m == pytest.approx([0.0, 0.0, 0.611]) and schedules[2].inertia_kgm2[0, 0] == 2.32
-    for bad, field in (("number = 11", "payload[0].number"), ("number = 1.5", "payload[0].number"),
-                       ("mass_kg = -1.0", "payload[0].mass_kg")):
+    for bad, field in (("number = 11", "payload[1].number"), ("number = 1.5", "payload[1].number"),
+                       ("mass_kg = -1.0", "payload[1].mass_kg")):
         key = bad.split(" = ")[0]
         entry = "\n".join(bad if line.startswith(key + " ") else line for line in SCHEDULES.split("[[payload]]")[1].splitlines())
         path.write_text(BENCH + "\n[[payload]]" + entry, encoding="utf-8")
         with pytest.raises(RobotFileError, match=rf"{field.replace('[', '.').replace(']', '.')}"):
             load_cell(path)
     path.write_text(BENCH + SCHEDULES + SCHEDULES.split("[[payload]]")[0] + "[[payload]]" + SCHEDULES.split("[[payload]]")[1])
-    with pytest.raises(RobotFileError, match="PAYLOAD.1. is defined twice"):
+    with pytest.raises(RobotFileError, match=r"payload\[3\]\.number: PAYLOAD\[1\] is defined twice"):  # counted from 1
         load_cell(path)
 
 

@@ -211,4 +211,5 @@ def _bodies(f: Fields, data: dict, key: str, folder: Path | None) -> tuple[Body,
     entries = data.get(key, [])
     if not isinstance(entries, list):
         f.fail(key, f"expected an array of tables ([[{key}]]), got {type(entries).__name__}")
-    return tuple(parse_body(f, e, f"{key}[{i}]", folder) for i, e in enumerate(entries))
+    return tuple(parse_body(f, e, f"{key}[{number}]", folder)
+                 for number, e in enumerate(entries, start=1))

@@ -53,8 +53,8 @@ def parse_payloads(f: Fields, data: dict) -> dict[int, PayloadSchedule]:
     if not isinstance(entries, list):
         f.fail("payload", f"expected an array of tables ([[payload]]), got {type(entries).__name__}")
     schedules: dict[int, PayloadSchedule] = {}
-    for i, entry in enumerate(entries):
-        where = f"payload[{i}]"
+    for number, entry in enumerate(entries, start=1):
+        where = f"payload[{number}]"
         if not isinstance(entry, dict):
             f.fail(where, f"expected a table, got {type(entry).__name__}")
         number = f.number(entry, f"{where}.number")

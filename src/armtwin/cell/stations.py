@@ -129,11 +129,11 @@ def parse_stations(f: Fields, data: dict, positions: dict, folder: Path | None) 
     if not isinstance(entries, list):
         f.fail("station", f"expected an array of tables ([[station]]), got {type(entries).__name__}")
     stations = []
-    for i, entry in enumerate(entries):
+    for number, entry in enumerate(entries, start=1):
         if not isinstance(entry, dict):
-            f.fail(f"station[{i}]", f"expected a table, got {type(entry).__name__}")
-        name = f.string(entry, f"station[{i}].name")
-        where = f"station[{i}] ({name})"
+            f.fail(f"station[{number}]", f"expected a table, got {type(entry).__name__}")
+        name = f.string(entry, f"station[{number}].name")
+        where = f"station[{number}] ({name})"
         kind = f.string(entry, f"{where}.kind")
         if kind not in KINDS:
             f.fail(f"{where}.kind", f"expected one of {', '.join(KINDS)}, got {kind!r}")
@@ -170,15 +170,17 @@ def parse_stations(f: Fields, data: dict, positions: dict, folder: Path | None) 
 
 
 def validate_obstacle_stations(f: Fields, obstacles: tuple[Body, ...], stations: tuple[Station, ...]) -> None:
-    """Every obstacle's station exists, and its state is one of that station's states."""
+    """Every obstacle's station exists, and its state is one of that station's states (obstacle[n] counts the
+    [[obstacle]] entries from 1, as the cell file's other arrays of tables)."""
     by_name = {s.name: s for s in stations}
-    for body in obstacles:
+    for number, body in enumerate(obstacles, start=1):
         if body.station is None:
             continue
+        where = f"obstacle[{number}] ({body.name})"
         if body.station not in by_name:
-            f.fail(f"obstacle ({body.name}).station", f"no station {body.station!r} (known: {', '.join(by_name) or 'none'})")
+            f.fail(f"{where}.station", f"no station {body.station!r} (known: {', '.join(by_name) or 'none'})")
         if body.state is not None and body.state not in by_name[body.station].states:
-            f.fail(f"obstacle ({body.name}).state",
+            f.fail(f"{where}.state",
                    f"station {body.station} has no state {body.state!r} (its states: {', '.join(by_name[body.station].states)})")
 
 
