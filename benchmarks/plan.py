@@ -3,7 +3,8 @@ on its compiled sphere checker against OMPL's RRT-Connect plus its path simplifi
 on pinocchio's computeCollisions on FANUC's meshes, in the same run; and armtwin's whole transfer: the path,
 its time-optimal timing (TOPP-RA, torque and charge-acceleration limits) and the check along it (the decision:
 spheres where they clear, meshes where they cannot), each part timed, with the exact-minimum check of the
-same motions as the baseline of the check.
+same motions as the baseline of the check; and the check the free transfer (cell/free_transfer.py
+collision_free_motion) spends on a motion it accepts: the decision, then the exact minimum it reports.
 
 Targets (issue 10): a collision-free, shortcut path faster than OMPL's RRT-Connect plus simplification on the
 same problem; the whole transfer within 10 ms.
@@ -21,9 +22,10 @@ import time
 import numpy as np
 import pinocchio as pin
 from cell_problem import CLEARANCE_M, GOAL_DEG, START_DEG, problem
-from common import print_table
+from common import best_cpu_time, print_table
 
 from armtwin.cell.collision import path_clearance
+from armtwin.cell.free_transfer import collision_free_motion
 from armtwin.cell.planner import PlannerSettings, rrt_connect
 from armtwin.conventions import deg_to_rad, pendant_to_serial
 from armtwin.dynamics import Payload, build_dynamics
@@ -56,6 +58,19 @@ def exact_minimum_check(world, traj):
     t0 = time.perf_counter()
     check = path_clearance(world, data, traj.J, t=traj.t)
     return time.perf_counter() - t0, check
+
+
+def accepted_check(world, traj):
+    """collision_free_motion on a motion that keeps the clearance (its timing handed back as is): the decision
+    and the exact minimum of the accepted motion, screened once; its clearance."""
+    return collision_free_motion(world, traj.J, (0, len(traj.J) - 1), lambda _: traj).clearance
+
+
+def decision_then_exact(world, traj):
+    """The baseline of accepted_check: the decision, then the exact minimum of the same motion from scratch."""
+    data = world.create_data()
+    path_clearance(world, data, traj.J, t=traj.t, exact_minimum=False)
+    return path_clearance(world, data, traj.J, t=traj.t)
 
 
 def ompl_plan(world, start, goal, seed):
@@ -111,6 +126,13 @@ def main() -> None:
     armtwin_transfer(world, dyn, start, goal, 0)  # compile the check and the timing
     transfers = [armtwin_transfer(world, dyn, start, goal, seed) for seed in range(args.seeds)]
     exact = [exact_minimum_check(world, t[4]) for t in transfers]
+    kept = [(t, e) for t, e in zip(transfers, exact) if t[5].keeps(CLEARANCE_M)]
+    accepted = [accepted_check(world, t[4]) for t, _ in kept]
+    # CPU time, best of 3, the two ways motion by motion (on a shared machine the wall time of a single run of
+    # these checks can double)
+    paired = [(best_cpu_time(lambda: accepted_check(world, t[4]), 3),
+               best_cpu_time(lambda: decision_then_exact(world, t[4]), 3)) for t, _ in kept]
+    accepted_s, baseline_s = [a for a, _ in paired], [b for _, b in paired]
     result = {
         "armtwin_plan_ms": float(np.median([p[0] for p in plans])) * 1e3,
         "armtwin_direct": bool(plans[0][1].direct),
@@ -131,6 +153,13 @@ def main() -> None:
         "exact_minimum_min_clearance_mm": float(min(e[1].min_clearance_m for e in exact)) * 1e3,
         "exact_minimum_keeps_clearance": all(e[1].keeps(CLEARANCE_M) for e in exact),
         "check_speedup_vs_exact_minimum": float(np.median([e[0] for e in exact]) / np.median([t[3] for t in transfers])),
+        "accepted_motions": len(accepted),
+        "accepted_check_cpu_ms": float(np.median(accepted_s)) * 1e3,
+        "decision_then_exact_cpu_ms": float(np.median(baseline_s)) * 1e3,
+        "accepted_check_speedup_vs_decision_then_exact": float(np.median(baseline_s) / np.median(accepted_s)),
+        "accepted_min_clearance_mm": float(min(a.min_clearance_m for a in accepted)) * 1e3,
+        "accepted_same_minimum_and_pair_as_exact": all((a.min_clearance_m, a.pair) == (e[1].min_clearance_m, e[1].pair)
+                                                       for a, (_, e) in zip(accepted, kept)),
     }
     try:
         import ompl  # noqa: F401

@@ -373,6 +373,30 @@ def test_the_exact_minimum_is_the_full_mesh_checks(pillar):
     assert c.min_clearance_m == pytest.approx(exact[k].distance_m, abs=1e-5)
 
 
+@pytest.mark.parametrize("J2, J3", [(0, -30), (5, -30), (10, -30), (0, -10), (20, -30), (-10, -30)])
+def test_the_accepted_clearance_carries_the_decision_on_to_the_exact_minimum(pillar, J2, J3):
+    """accepted_clearance screens the samples once: a path the decision refuses gets the decision itself, a path
+    it accepts the exact minimum path_clearance gives (the full mesh check at every sample, independently)."""
+    from armtwin.cell.collision import accepted_clearance, compute_all_distances, resample
+
+    model, data = pillar
+    path = np.radians([[-40, J2, J3, 0, -60, 0], [40, J2, J3, 0, -60, 0]])
+    spacing = 0.05
+    decided = path_clearance(model, data, path, spacing=spacing, exact_minimum=False)
+    exact = path_clearance(model, data, path, spacing=spacing)
+    c = accepted_clearance(model, data, path, spacing=spacing)
+    if not decided.keeps(model.clearance):
+        assert c == decided
+        return
+    kept, _ = resample(model, path, spacing)
+    d = np.array([compute_all_distances(model, data, q).distance_m for q in kept])
+    assert c.minimum_proven and c.keeps(model.clearance)
+    assert (c.min_clearance_m, c.pair, c.index, c.bound_m) == (exact.min_clearance_m, exact.pair, exact.index,
+                                                                exact.bound_m)
+    assert c.min_clearance_m == pytest.approx(d.min(), abs=1e-5)  # GJK tolerance
+    assert decided.exact_checks <= c.exact_checks <= decided.exact_checks + exact.exact_checks  # no mesh work twice
+
+
 def test_compiled_cos_sin_matches_libm():
     import numba
 

@@ -27,6 +27,8 @@ Lower bounds along samples: the sphere model's clearance is never above the exac
   each searched exactly only on the pairs whose sphere bound is below the cap. The verdict (keeps the clearance
   or not, collides or not) is as exact as the first way's; the reported distance is the exact one at the
   sphere-closest sample, and `minimum_proven` says whether it is also proven the smallest over the samples.
+- both (`accepted_clearance`): the decision, and for a path it accepts the exact minimum carried on from the
+  decision's samples, bounds and measurements, so that an accepted motion is resampled and screened once.
 """
 
 from __future__ import annotations
@@ -303,18 +305,43 @@ def path_clearance(model: CollisionModel, data: CollisionData, J, spacing: float
     the exact minimum over the samples (module docstring); else the decision: every sample cleared by the
     spheres or the meshes above `required` + spacing/2, or the closest of those that are not measured."""
     required = model.clearance if required is None else required
-    J = np.atleast_2d(np.asarray(J, float))
-    kept, origin = resample(model, J, spacing)
-    cum = np.concatenate([[0.0], np.cumsum(spacing_between(model, kept))])
+    kept, origin, cum = _samples(model, J, spacing)
     if exact_minimum:
-        best, best_k, pair, lower, confirmed, checks = _exact_minimum(model, data, kept, cum, spacing, required,
-                                                                      max_exact)
+        found = _exact_minimum(model, data, kept, cum, spacing, required, max_exact)
     else:
-        best, best_k, pair, lower, confirmed, checks = _decision(model, data, kept, cum, spacing, required, max_exact)
+        found = _decision(model, data, kept, cum, spacing, required, max_exact)
+    return _path_result(found, origin, t, spacing)
+
+
+def accepted_clearance(model: CollisionModel, data: CollisionData, J, spacing: float = SPACING_M,
+                       t: np.ndarray | None = None, max_exact: int = MAX_EXACT,
+                       required: float | None = None) -> PathClearance:
+    """The decision along the path J (path_clearance with exact_minimum=False) and, when it keeps `required`,
+    the exact minimum over the same samples, carried on from the decision's bounds and measurements (the path
+    resampled and screened once): then the minimum and pair path_clearance with exact_minimum=True gives."""
+    required = model.clearance if required is None else required
+    kept, origin, cum = _samples(model, J, spacing)
+    found = _decision(model, data, kept, cum, spacing, required, max_exact)
+    decided = _path_result(found, origin, t, spacing)
+    if not decided.keeps(required):
+        return decided
+    return _path_result(_minimum_after_decision(model, data, kept, cum, spacing, required, max_exact, found), origin,
+                        t, spacing)
+
+
+def _samples(model, J, spacing):
+    """The path's samples (resample), the input sample each one is or follows, and the δ-length along them."""
+    kept, origin = resample(model, np.atleast_2d(np.asarray(J, float)), spacing)
+    return kept, origin, np.concatenate([[0.0], np.cumsum(spacing_between(model, kept))])
+
+
+def _path_result(found, origin, t, spacing) -> PathClearance:
+    """The PathClearance of a check's (best, best_k, pair, lower, confirmed, checks)."""
+    best, best_k, pair, lower, confirmed, checks = found
     index = int(origin[best_k])
     proven = bool(np.all(lower[~confirmed] >= best))
     return PathClearance(float(best), pair, index, None if t is None else float(t[index]),
-                         float(np.min(lower)) - 0.5 * spacing, spacing, len(kept), checks, proven)
+                         float(np.min(lower)) - 0.5 * spacing, spacing, len(lower), checks, proven)
 
 
 def _exact_minimum(model, data, kept, cum, spacing, required, max_exact):
@@ -327,20 +354,47 @@ def _exact_minimum(model, data, kept, cum, spacing, required, max_exact):
     first = compute_distances(model, data, kept[best_k])
     if first.distance_m > cap or d_approx[best_k] >= cap:
         d_approx, _ = sphere_clearance(model.spheres, kept)
-    return _confirm(d_approx.copy(), best_k, first, cum, max_exact,
-                    lambda k, bound, best: bound >= best and bound >= required + 0.5 * spacing,
-                    lambda k: compute_distances(model, data, kept[k]))
+    return _confirm(d_approx.copy(), best_k, first.distance_m, first.pair, cum, max_exact,
+                    _minimum_settled(required, spacing), lambda k: compute_distances(model, data, kept[k]))
 
 
-def _confirm(lower, best_k, first, cum, max_exact, settled, measure):
-    """The meshes' refinement both checks share: starting from the exact distance `first` at sample best_k,
-    measure (exactly) the unconfirmed sample of the smallest lower bound until `settled(k, bound, best)` or
-    `max_exact` measurements, raising each sample's bound by the Lipschitz bound |cum_k − cum_j| of the
-    measured one. Returns (best, best_k, pair, lower, confirmed, checks)."""
+def _minimum_settled(required, spacing):
+    """The exact minimum's stopping rule: the next bound is no smaller than the best exact distance found and
+    than the clearance asked for (+ spacing/2)."""
+    return lambda k, bound, best: bound >= best and bound >= required + 0.5 * spacing
+
+
+def _minimum_after_decision(model, data, kept, cum, spacing, required, max_exact, decided):
+    """The exact minimum carried on from a decision's (best, best_k, pair, lower, confirmed, checks): its bounds
+    stay (every one a lower bound of the exact distance), the spheres measure only the samples still bounded
+    below the best exact distance (no farther than it), and the meshes confirm those in order of rising bound
+    (branch and bound, as _exact_minimum), each exactly up to EXACT_CAP_M beyond that best (clearance_below:
+    only the pairs the spheres put that close; a farther sample keeps the cap as its bound). The best is exact
+    unless clearance_below capped it in the decision (pair ("", "")): then that sample is measured first."""
+    best, best_k, pair, lower, _, checks = decided
+    if pair == ("", ""):
+        first = compute_distances(model, data, kept[best_k])
+        best, pair, checks = first.distance_m, first.pair, checks + 1
+    cap = best + EXACT_CAP_M
+    near = np.flatnonzero(lower < best)
+    if len(near):
+        lower[near] = np.maximum(lower[near], sphere_clearance_capped(model.spheres, kept[near], best)[0])
+    best, best_k, pair, lower, confirmed, more = _confirm(lower, best_k, best, pair, cum, max_exact,
+                                                          _minimum_settled(required, spacing),
+                                                          lambda k: clearance_below(model, data, kept[k], cap))
+    return best, best_k, pair, lower, confirmed, checks + more - 1
+
+
+def _confirm(lower, best_k, first_m, first_pair, cum, max_exact, settled, measure):
+    """The meshes' refinement the checks share: starting from the exact distance `first_m` (of the pair
+    `first_pair`) at sample best_k, measure the unconfirmed sample of the smallest lower bound
+    (`measure(k)`: its exact distance, or a lower bound when it is farther than the measure's cap) until
+    `settled(k, bound, best)` or `max_exact` measurements, raising each sample's bound by the Lipschitz bound
+    |cum_k − cum_j| of the measured one. Returns (best, best_k, pair, lower, confirmed, checks)."""
     confirmed = np.zeros(len(lower), dtype=bool)
-    best, checks, pair = first.distance_m, 1, first.pair
-    confirmed[best_k], lower[best_k] = True, first.distance_m
-    np.maximum(lower, first.distance_m - np.abs(cum - cum[best_k]), out=lower)
+    best, checks, pair = first_m, 1, first_pair
+    confirmed[best_k], lower[best_k] = True, first_m
+    np.maximum(lower, first_m - np.abs(cum - cum[best_k]), out=lower)
     while checks < max_exact and best > 0.0:
         k = int(np.argmin(np.where(confirmed, np.inf, lower)))
         if confirmed[k] or settled(k, lower[k], best):
@@ -372,7 +426,8 @@ def _decision(model, data, kept, cum, spacing, required, max_exact):
         measured[maybe] = True
     best_k = int(np.argmin(np.where(measured, lower, np.inf)))
     first = compute_distances(model, data, kept[best_k])
-    return _confirm(lower, best_k, first, cum, max_exact, lambda k, bound, best: bound >= threshold,
+    return _confirm(lower, best_k, first.distance_m, first.pair, cum, max_exact,
+                    lambda k, bound, best: bound >= threshold,
                     lambda k: clearance_below(model, data, kept[k], threshold + EXACT_CAP_M))
 
 

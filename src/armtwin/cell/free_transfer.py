@@ -12,7 +12,7 @@ from typing import Callable
 
 import numpy as np
 
-from armtwin.cell.collision import CellCollision, PathClearance, path_clearance
+from armtwin.cell.collision import CellCollision, PathClearance, accepted_clearance
 from armtwin.cell.planner import PlannedPath, PlannerSettings, rrt_connect
 from armtwin.cell.world import CollisionModel
 from armtwin.trajectory import Trajectory
@@ -61,26 +61,23 @@ def collision_free_motion(world: CollisionModel, waypoints: np.ndarray, span: tu
                           settings: PlannerSettings | None = None) -> FreeMotion:
     """The time-optimal motion through `waypoints`, or, if it does not keep the cell's clearance, through a
     planned path in place of waypoints[span[0]:span[1] + 1]. Raises CellCollision when no plan keeps it. Each
-    candidate is decided by the fast check (exact verdicts, cell/collision.py); the accepted motion's clearance
-    is then measured as the exact minimum over its samples, the figure the motion reports."""
+    candidate is decided by the fast check (exact verdicts, cell/collision.py); the accepted motion's check
+    carries on to the exact minimum over its samples, the figure the motion reports (accepted_clearance: the
+    samples are screened once)."""
     data = world.create_data()
-
-    def exact(trajectory: Trajectory):
-        return path_clearance(world, data, trajectory.J, t=trajectory.t)
-
     trajectory = timing(waypoints)
-    clearance = path_clearance(world, data, trajectory.J, t=trajectory.t, exact_minimum=False)
+    clearance = accepted_clearance(world, data, trajectory.J, t=trajectory.t)
     if clearance.keeps(world.clearance):
-        return FreeMotion(trajectory, waypoints, exact(trajectory), None)
+        return FreeMotion(trajectory, waypoints, clearance, None)
     settings = settings or PlannerSettings(margin_m=world.clearance)
     a, b = span
     for attempt in range(RETRIES):
         path = rrt_connect(world, waypoints[a], waypoints[b], settings)
         planned = np.vstack([waypoints[:a], path.J, waypoints[b + 1:]])
         trajectory = timing(planned)
-        clearance = path_clearance(world, data, trajectory.J, t=trajectory.t, exact_minimum=False)
+        clearance = accepted_clearance(world, data, trajectory.J, t=trajectory.t)
         if clearance.keeps(world.clearance):
-            return FreeMotion(trajectory, planned, exact(trajectory), path)
+            return FreeMotion(trajectory, planned, clearance, path)
         settings = replace(settings, waypoint_m=0.5 * settings.waypoint_m, seed=settings.seed + 1)
     raise CellCollision(f"no timed path keeps the cell's {world.clearance * 1000:.0f} mm: the closest comes "
                         f"{clearance.min_clearance_m * 1000:.1f} mm from {' and '.join(clearance.pair)}",
