@@ -161,17 +161,26 @@ thesis_point_interval_s = 2
 
 
 @pytest.mark.parametrize("extra, field", [
-    ('[[obstacle]]\nname = "p"\nshape = "cone"\nsize_mm = [1, 2]\npose = [0, 0, 0, 0, 0, 0]', "obstacle[0] (p).shape"),
-    ('[[obstacle]]\nname = "p"\nshape = "box"\nsize_mm = [1, 2]\npose = [0, 0, 0, 0, 0, 0]', "obstacle[0] (p).size_mm"),
-    ('[[obstacle]]\nname = "p"\nshape = "box"\nsize_mm = [1, 2, -3]\npose = [0, 0, 0, 0, 0, 0]', "obstacle[0] (p).size_mm"),
-    ('[[obstacle]]\nname = "p"\nshape = "sphere"\nsize_mm = [10]', "obstacle[0] (p).pose"),
-    ('[[obstacle]]\nname = "p"\nshape = "mesh"\nfile = "nowhere.stl"\npose = [0, 0, 0, 0, 0, 0]', "obstacle[0] (p).file"),
+    ('[[obstacle]]\nname = "p"\nshape = "cone"\nsize_mm = [1, 2]\npose = [0, 0, 0, 0, 0, 0]', "obstacle[1] (p).shape"),
+    ('[[obstacle]]\nname = "p"\nshape = "box"\nsize_mm = [1, 2]\npose = [0, 0, 0, 0, 0, 0]', "obstacle[1] (p).size_mm"),
+    ('[[obstacle]]\nname = "p"\nshape = "box"\nsize_mm = [1, 2, -3]\npose = [0, 0, 0, 0, 0, 0]', "obstacle[1] (p).size_mm"),
+    ('[[obstacle]]\nname = "p"\nshape = "sphere"\nsize_mm = [10]', "obstacle[1] (p).pose"),
+    ('[[obstacle]]\nname = "p"\nshape = "mesh"\nfile = "nowhere.stl"\npose = [0, 0, 0, 0, 0, 0]', "obstacle[1] (p).file"),
     ('[[obstacle]]\nname = "p"\nshape = "sphere"\nsize_mm = [10]\npose = [0, 0, 0, 0, 0, 0]\nstation = "x"',
-     "obstacle (p).station"),
-    ('[[station]]\nname = "s"\nkind = "robot"', "station[0] (s).kind"),
-    ('[[station]]\nname = "s"\nkind = "press"\nsignals = { close = "DX[1]" }', "station[0] (s).signals.close"),
-    ('[[station]]\nname = "s"\nkind = "press"\npositions = ["Q"]', "station[0] (s).positions"),
-    ('[[station]]\nname = "s"\nkind = "press"\nstates = ["open"]\nstate = "shut"', "station[0] (s).state"),
+     "obstacle[1] (p).station"),
+    ('[[station]]\nname = "s"\nkind = "robot"', "station[1] (s).kind"),
+    ('[[station]]\nname = "s"\nkind = "press"\nsignals = { close = "DX[1]" }', "station[1] (s).signals.close"),
+    ('[[station]]\nname = "s"\nkind = "press"\npositions = ["Q"]', "station[1] (s).positions"),
+    ('[[station]]\nname = "s"\nkind = "press"\nstates = ["open"]\nstate = "shut"', "station[1] (s).state"),
+    # every array of tables counts its entries from 1: the second entry is [2]
+    ('[[obstacle]]\nname = "p"\nshape = "sphere"\nsize_mm = [10]\npose = [0, 0, 0, 0, 0, 0]\n'
+     '[[obstacle]]\nname = "q"\nshape = "box"\nsize_mm = [1, 2]\npose = [0, 0, 0, 0, 0, 0]', "obstacle[2] (q).size_mm"),
+    ('[[obstacle]]\nname = "p"\nshape = "sphere"\nsize_mm = [10]\npose = [0, 0, 0, 0, 0, 0]\n'
+     '[[obstacle]]\nname = "q"\nshape = "sphere"\nsize_mm = [10]\npose = [0, 0, 0, 0, 0, 0]\nstation = "x"',
+     "obstacle[2] (q).station"),
+    ('[[tool_shape]]\nname = "t"\nshape = "sphere"\nsize_mm = [10]\npose = [0, 0, 0, 0, 0, 0]\n'
+     '[[tool_shape]]\nname = "u"\nshape = "cone"\nsize_mm = [10]\npose = [0, 0, 0, 0, 0, 0]', "tool_shape[2] (u).shape"),
+    ('[[station]]\nname = "s"\nkind = "press"\n[[station]]\nname = "r"\nkind = "robot"', "station[2] (r).kind"),
 ])
 def test_a_malformed_cell_names_the_entry_and_field(extra, field):
     with pytest.raises(RobotFileError) as info:
@@ -362,6 +371,30 @@ def test_the_exact_minimum_is_the_full_mesh_checks(pillar):
     c = path_clearance(model, data, path, spacing=0.05)
     assert c.minimum_proven and c.pair == exact[k].pair
     assert c.min_clearance_m == pytest.approx(exact[k].distance_m, abs=1e-5)
+
+
+@pytest.mark.parametrize("J2, J3", [(0, -30), (5, -30), (10, -30), (0, -10), (20, -30), (-10, -30)])
+def test_the_accepted_clearance_carries_the_decision_on_to_the_exact_minimum(pillar, J2, J3):
+    """accepted_clearance screens the samples once: a path the decision refuses gets the decision itself, a path
+    it accepts the exact minimum path_clearance gives (the full mesh check at every sample, independently)."""
+    from armtwin.cell.collision import accepted_clearance, compute_all_distances, resample
+
+    model, data = pillar
+    path = np.radians([[-40, J2, J3, 0, -60, 0], [40, J2, J3, 0, -60, 0]])
+    spacing = 0.05
+    decided = path_clearance(model, data, path, spacing=spacing, exact_minimum=False)
+    exact = path_clearance(model, data, path, spacing=spacing)
+    c = accepted_clearance(model, data, path, spacing=spacing)
+    if not decided.keeps(model.clearance):
+        assert c == decided
+        return
+    kept, _ = resample(model, path, spacing)
+    d = np.array([compute_all_distances(model, data, q).distance_m for q in kept])
+    assert c.minimum_proven and c.keeps(model.clearance)
+    assert (c.min_clearance_m, c.pair, c.index, c.bound_m) == (exact.min_clearance_m, exact.pair, exact.index,
+                                                                exact.bound_m)
+    assert c.min_clearance_m == pytest.approx(d.min(), abs=1e-5)  # GJK tolerance
+    assert decided.exact_checks <= c.exact_checks <= decided.exact_checks + exact.exact_checks  # no mesh work twice
 
 
 def test_compiled_cos_sin_matches_libm():
