@@ -1,5 +1,6 @@
 """The cell's whole cycle (cell/cycle.py): stations from the cell file, the critical path, the charge."""
 
+from dataclasses import replace
 from importlib import resources
 
 import numpy as np
@@ -102,9 +103,9 @@ def test_io_script_errors_name_the_rule(tmp_path):
     script.write_text('[[rule]]\nwhen = "DO[5]=ON"\nthen = "DI[5]=ON"\nstation = "press"\n', encoding="utf-8")
     with pytest.raises(InputError, match="rule 1: a station rule needs both"):
         load_cell_io(load_cell(), script)
-    script.write_text(default_io_path().read_text().replace('mould_closed = "DI[101]"', ""), encoding="utf-8")
+    script.write_text(default_io_path().read_text(), encoding="utf-8")
     with pytest.raises(InputError, match="signals.mould_closed: missing"):
-        load_cell_io(load_cell(), script).signal("mould_closed")
+        load_cell_io(replace(load_cell(), stations=()), script).signal("mould_closed")
 
 
 def test_clearance_follows_the_stations_states(cycle, tmp_path):

@@ -1,5 +1,7 @@
 """The I/O script's signal and port parsers (tp/io_script.py) and the cell's named signals that use them."""
 
+from dataclasses import replace
+
 import pytest
 
 from armtwin.cell import load_cell
@@ -43,13 +45,23 @@ def test_a_bad_assignment_keeps_its_messages(text, message):
         parse_signal(text, "here")
 
 
-def test_the_cells_named_signals_are_read_as_ports(tmp_path):
+def test_the_cells_named_signals_are_the_stations_roles_or_read_as_ports(tmp_path):
     cell = load_cell()
-    assert load_cell_io(cell, default_io_path()).signal("mould_closed") == ("DI", 101)
+    io = load_cell_io(cell, default_io_path())
+    assert io.signal("mould_closed") == ("DI", 101) and io.signal("charge_gripper") == ("DO", 1)
+    assert io.signal("oven_door_open") == ("DI", 106) and io.signal("conveyor_running") == ("DI", 107)
     script = tmp_path / "io.toml"
+    script.write_text('[signals]\npress_busy = "DI[100]"\n', encoding="utf-8")
+    with pytest.raises(InputError, match=r"io.toml: signals.press_busy: the station press of .* names it "
+                                         r"\(busy = DI\[100\]\); remove it from the script"):
+        load_cell_io(cell, script)
+    bare = replace(cell, stations=())
+    assert load_cell_io(bare, script).signal("press_busy") == ("DI", 100)
     for bad, message in (('"DI[0]"', "DI\\[0\\]: I/O numbers start at 1"), ('"DI[101]=ON"', "is not a signal like"),
                          ("101", "101 is not a signal like")):
-        script.write_text(default_io_path().read_text().replace('mould_closed = "DI[101]"', f"mould_closed = {bad}"),
-                          encoding="utf-8")
+        script.write_text(f"[signals]\nmould_closed = {bad}\n", encoding="utf-8")
         with pytest.raises(InputError, match=f"io.toml: signals.mould_closed: .*{message}"):
-            load_cell_io(cell, script)
+            load_cell_io(bare, script)
+    script.write_text("[signals]\n", encoding="utf-8")
+    with pytest.raises(InputError, match="signals.mould_closed: missing .* the closed signal of a press station"):
+        load_cell_io(bare, script).signal("mould_closed")

@@ -21,22 +21,37 @@ from armtwin.errors import InputError
 from armtwin.tp.io_script import parse_port, read_script
 
 _SET = re.compile(r"^([A-Z]+)\[(\d+)(?::[^\]]*)?\]=(ON|OFF)$")
-#: The [signals] table of the I/O script: the signals the charge's cooling and the line model are timed by.
+#: The named signals the charge's cooling and the line model are timed by, and the station role each one is
+#: (station kind, role in its `signals`): a station that names the role provides it, and the I/O script's
+#: [signals] table names only what no station does.
 SIGNALS = {
-    "charge_gripper": "the gripper that holds the charge: ON when it grips, OFF when it releases it in the mould",
-    "mould_closed": "ON when the press has closed on the charge",
-    "press_start": "the output that starts the press cycle",
-    "press_busy": "ON while the press cycle runs, OFF when the mould is open again",
-    "part_gripper": "the gripper of task 2: OFF when the formed part is released on the conveyor",
-    "conveyor_running": "ON while conveyor 3 carries the part away",
-    "oven_door_open": "ON while the oven buffer's door is open",
+    "charge_gripper": ("the gripper that holds the charge: ON when it grips, OFF when it releases it in the mould",
+                       ("gripper_change", "gripper_1")),
+    "mould_closed": ("ON when the press has closed on the charge", ("press", "closed")),
+    "press_start": ("the output that starts the press cycle", ("press", "close")),
+    "press_busy": ("ON while the press cycle runs, OFF when the mould is open again", ("press", "busy")),
+    "part_gripper": ("the gripper of task 2: OFF when the formed part is released on the conveyor",
+                     ("gripper_change", "gripper_2")),
+    "conveyor_running": ("ON while conveyor 3 carries the part away", ("conveyor", "running")),
+    "oven_door_open": ("ON while the oven buffer's door is open", ("oven_buffer", "door_open")),
 }
+
+
+def station_signals(stations) -> dict[str, tuple[tuple[str, int], str]]:
+    """The named signals the stations provide: name → (port, index) and the station's name (the first station of
+    the role's kind that names the role)."""
+    found = {}
+    for name, (_, (kind, role)) in SIGNALS.items():
+        station = next((s for s in stations if s.kind == kind and role in s.signals), None)
+        if station is not None:
+            found[name] = (station.signal(role), station.name)
+    return found
 
 
 @dataclass(frozen=True)
 class CellIO:
     """The cell's I/O as the virtual controller and the cycle read it: initial inputs, every rule (the stations'
-    first, then the script's), and the named signals ([signals]; empty when the script has none)."""
+    first, then the script's), and the named signals (the stations' roles, then the script's [signals])."""
 
     initial: dict
     rules: tuple[StationRule, ...]
@@ -45,7 +60,9 @@ class CellIO:
 
     def signal(self, name: str) -> tuple[str, int]:
         if name not in self.signals:
-            raise InputError(f"{self.source}: signals.{name}: missing ({SIGNALS[name]})")
+            kind, role = SIGNALS[name][1]
+            raise InputError(f"{self.source}: signals.{name}: missing ({SIGNALS[name][0]}); name it as the "
+                             f"{role} signal of a {kind} station in the cell file, or in the I/O script's [signals]")
         return self.signals[name]
 
     def io_script(self):
@@ -56,11 +73,13 @@ class CellIO:
 
 
 def load_cell_io(cell, path: Path | None) -> CellIO:
-    """The cell's stations' rules and the I/O script at `path` (None: the stations alone)."""
+    """The cell's stations' rules and named signals, and the I/O script at `path` (None: the stations alone)."""
     stations = tuple(rule for s in cell.stations for rule in station_rules(s))
     driven = {rule.then[:2]: s.name for s in cell.stations for rule in station_rules(s)}
+    provided = station_signals(cell.stations)
+    signals = {name: port for name, (port, _) in provided.items()}
     if path is None:
-        return CellIO({}, stations, {}, cell.source)
+        return CellIO({}, stations, signals, cell.source)
     script = read_script(path)
     for k, rule in enumerate(script.rules):
         if rule.then[:2] in driven:
@@ -71,7 +90,12 @@ def load_cell_io(cell, path: Path | None) -> CellIO:
     unknown = set(script.signals) - set(SIGNALS)
     if unknown:
         raise InputError(f"{path}: signals: unknown name(s) {', '.join(sorted(unknown))} (known: {', '.join(SIGNALS)})")
-    signals = {key: parse_port(value, f"{path}: signals.{key}") for key, value in script.signals.items()}
+    for key, value in script.signals.items():
+        if key in provided:
+            (port, index), station = provided[key]
+            raise InputError(f"{path}: signals.{key}: the station {station} of {cell.source} names it "
+                             f"({SIGNALS[key][1][1]} = {port}[{index}]); remove it from the script")
+        signals[key] = parse_port(value, f"{path}: signals.{key}")
     return CellIO(script.initial, stations + rules, signals, str(path))
 
 
