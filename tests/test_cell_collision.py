@@ -228,13 +228,13 @@ def test_a_program_line_that_collides_is_an_error_and_the_controller_stops_there
     cell = _thesis_cell_with(tmp_path, '\n[[obstacle]]\nname = "pillar"\nshape = "cylinder"\n'
                                        'size_mm = [100.0, 1400.0]\npose = [1500.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n')
     report = check_files([builtin_program_path()], resolve(None, str(cell)))
-    assert not report["ok"]
-    first = report["diagnostics"][0]
-    assert first["code"] == "collision" and first["line"] == 47 and "pillar" in first["message"]
+    assert not report.ok
+    first = report.diagnostics[0].diagnostic
+    assert first.code == "collision" and first.line == 47 and "pillar" in first.message
     run = run_program(builtin_program_path(), resolve(None, str(cell)), default_io_path())
-    stop = run.summary["stopped_by_cell"]
-    assert stop["line"] == 47 and stop["pair"][1] == "pillar" and stop["distance_mm"] < 0
-    assert run.summary["lines"][-1]["line"] == 47  # nothing after the colliding line ran
+    stop = run.summary.stopped_by_cell
+    assert stop.line == 47 and stop.pair[1] == "pillar" and stop.distance_m < 0
+    assert run.summary.lines[-1].line == 47  # nothing after the colliding line ran
 
 
 def test_the_press_may_not_close_with_the_arm_in_its_withdrawal_zone(tmp_path):
@@ -245,15 +245,15 @@ def test_the_press_may_not_close_with_the_arm_in_its_withdrawal_zone(tmp_path):
             "zone = { shape = \"box\", size_mm = [1400.0, 700.0, 1380.0], pose = [1900.0, 0.0, 710.0, 0.0, 0.0, 0.0] }")
     cell = _thesis_cell_with(tmp_path, "", zone)
     run = run_program(builtin_program_path(), resolve(None, str(cell)), default_io_path())
-    zones = [c for c in run.summary["collisions"] if c["code"] == "zone"]
-    assert zones and zones[0]["text"].startswith("DO[101]=ON") and zones[0]["pair"][1] == "press"
+    zones = [v for v in run.summary.verdicts if v.code == "zone"]
+    assert zones and zones[0].text.startswith("DO[101]=ON") and zones[0].pair[1] == "press"
 
 
 def test_the_thesis_program_runs_clear_of_the_thesis_cell():
     from armtwin.cell.programs import builtin_program_path, default_io_path, resolve, run_program
 
     run = run_program(builtin_program_path(), resolve(), default_io_path())
-    assert run.summary["collisions"] == [] and run.summary["stopped_by_cell"] is None
+    assert run.summary.verdicts == () and run.summary.stopped_by_cell is None
 
 
 def test_placement_refines_on_the_planned_cycle_and_names_what_fails(thesis):
@@ -265,7 +265,7 @@ def test_placement_refines_on_the_planned_cycle_and_names_what_fails(thesis):
     assert len(study.candidates) == 9 and study.current.feasible
     assert len(study.refined) == 2 and study.refined[0] is study.current
     # the refined measure is the planned cycle: at the file's base its hot transfer is plan transfer's own
-    assert study.current.transfer_s == pytest.approx(plan_hot_transfer(cell, robot=ROBOT).summary["duration_s"])
+    assert study.current.transfer_s == pytest.approx(plan_hot_transfer(cell, robot=ROBOT).summary.duration_s)
     # the hot transfer, plus the tour's other moves (each at least as long as nothing): longer than the transfer
     assert study.current.planned_cycle_s > study.current.transfer_s
     assert ("P1", "P2") in tour_moves(cell, list(cell.positions)) and ("P2", "P3") not in tour_moves(cell, list(cell.positions))

@@ -155,7 +155,7 @@ def test_export_runs_as_planned_or_says_why_and_keeps_the_charge_limit():
     cell = load_cell()
     plan = plan_hot_transfer(cell)
     robot = load_robot(cell.robot)
-    limit = plan.summary["payload_accel_limit"]
+    limit = plan.summary.payload_accel_limit_m_s2
     exported = trajectory_program("TRANSFER", robot, robot.tool(cell.tool), plan.optimal, 0.3, plan.dyn, limit)
     assert exported.peak_payload_accel <= limit * 1.001
     assert abs(exported.run_s / exported.planned_s - 1.0) <= 0.05 or "FANUC" in exported.limited_by
@@ -273,7 +273,7 @@ def test_tp_export_reproduces_the_plan_within_5_percent_keeping_the_charge_limit
     assert any("0.3 s" in s and "LinearSpeed.accel_time" in s for s in figures["semantics"])
     run = run_program(path, resolve())  # the thesis cell: its geometry judges the run
     assert run.cycle_time_s == pytest.approx(figures["run_s"], abs=2e-3)
-    assert run.cycle_time_s <= 1.05 * figures["planned_s"] and run.summary["collisions"] == []
+    assert run.cycle_time_s <= 1.05 * figures["planned_s"] and run.summary.verdicts == ()
     robot = load_robot()
     p = fk(robot, run.reference.J, robot.tool("gripper"))[:, :3, 3]
     accel = np.linalg.norm(np.diff(p, 2, axis=0), axis=1) / run.reference.dt ** 2

@@ -106,7 +106,7 @@ def test_pick_and_place_switches_the_dynamic_load_by_its_weight(bench):
     path.write_text(_program("PICKPLACE", PICK_AND_PLACE))
     run = run_program(path, resolve(cell_name=str(cell)), mode="dynamic", controller="computed-torque", geometry=False)
     assert [n for _, n in run.payloads] == [1, 2, 1]
-    assert [p["mass_kg"] for p in run.summary["payloads"]] == [25.0, 175.0, 25.0]
+    assert [p.mass_kg for p in run.summary.tracking.payloads] == [25.0, 175.0, 25.0]
     robot, log = load_robot(), run.log
     for (t_s, _), (before, after) in zip(run.payloads[1:], (((25.0, 0.329), (175.0, 0.611)),
                                                           ((175.0, 0.611), (25.0, 0.329)))):
@@ -117,7 +117,7 @@ def test_pick_and_place_switches_the_dynamic_load_by_its_weight(bench):
                     - _held_weight_torque(robot, J, before[0], [0, 0, before[1]]))
         assert np.abs(expected[1:5]).max() > 500.0  # the part's weight is felt on the arm's joints
         assert log.tau[k] - log.tau[k - 1] == pytest.approx(expected, rel=0.02, abs=5.0)
-    assert run.summary["max_error_mm"] < 5.0
+    assert run.summary.tracking.max_error_mm < 5.0
 
 
 def test_an_undefined_schedule_stops_the_dynamic_run_at_its_line(bench):

@@ -178,21 +178,21 @@ def test_jerk_limited_move(ic):
 def test_hot_transfer_beats_both_baselines_within_the_charge_limit():
     plan = plan_hot_transfer(load_cell())
     s = plan.summary
-    assert s["feasible"]
-    assert s["duration_s"] < s["baseline_tp_s"] < s["baseline_thesis_s"]
-    assert 0.99 * s["payload_accel_limit"] <= s["peak_payload_accel"] <= s["payload_accel_limit"] * 1.001
-    assert not s["baseline_tp_feasible"]  # FANUC J at 80 % shakes the charge far past the limit
-    assert s["approach_line_deviation_mm"] < 0.01
+    assert s.feasible
+    assert s.duration_s < s.baseline_tp_s < s.baseline_thesis_s
+    assert 0.99 * s.payload_accel_limit_m_s2 <= s.peak_payload_accel_m_s2 <= s.payload_accel_limit_m_s2 * 1.001
+    assert not s.baseline_tp_feasible  # FANUC J at 80 % shakes the charge far past the limit
+    assert s.approach_line_deviation_m < 1e-5
     gentle = plan_hot_transfer(load_cell(), payload_accel_limit=2.0).summary
-    assert gentle["duration_s"] > s["duration_s"] and gentle["feasible"]
+    assert gentle.duration_s > s.duration_s and gentle.feasible
 
 
 def test_jerk_smoothing_trades_time_for_a_gentler_charge():
     sharp = plan_hot_transfer(load_cell()).summary
     smooth = plan_hot_transfer(load_cell(), payload_jerk=50.0).summary
-    assert smooth["feasible"] and smooth["duration_s"] > sharp["duration_s"]
-    assert smooth["p99_payload_jerk"] < 0.5 * sharp["p99_payload_jerk"]
-    assert smooth["peak_payload_accel"] <= smooth["payload_accel_limit"] * 1.001
+    assert smooth.feasible and smooth.duration_s > sharp.duration_s
+    assert smooth.p99_payload_jerk_m_s3 < 0.5 * sharp.p99_payload_jerk_m_s3
+    assert smooth.peak_payload_accel_m_s2 <= smooth.payload_accel_limit_m_s2 * 1.001
 
 
 def test_a_planned_transfer_feeds_the_simulator(ic):

@@ -166,12 +166,12 @@ def run_cycle(setting: Setting, program: Path | None = None, io_path: Path | Non
     program = program if program is not None else builtin_program_path(CELL_PROGRAM)
     io_path = io_path if io_path is not None else default_io_path()
     run = run_program(program, setting, io_path, mode, control_law)
-    stop = run.summary.get("stopped_by_cell")
-    if stop:
+    stop = run.summary.stopped_by_cell
+    if stop is not None:
         from armtwin.cell.collision import CellCollision
 
-        raise CellCollision(f"{Path(program).name} line {stop['line']} ({stop['text'].strip()}): {stop['message']}; "
-                            "the virtual controller stopped there", tuple(stop["pair"]), stop["distance_mm"] / 1000.0)
+        raise CellCollision(f"{Path(program).name} line {stop.line} ({stop.text.strip()}): {stop.message}; "
+                            "the virtual controller stopped there", stop.pair, stop.distance_m)
     io, events, stations = run.io, run.events, list(run.station_activities)
     robot = robot_activities(run)
     _check_waits(robot, events, io_path)

@@ -36,17 +36,38 @@ class FreeMotion:
     def replanned(self) -> bool:
         return self.path is not None
 
-    def summary(self, clearance_m: float) -> dict:
-        """The JSON fields `plan transfer` adds: `min_clearance_mm` is exact on the meshes at the sample the
-        spheres put closest, `min_clearance_proven` whether it is also proven the smallest over the samples,
-        `clearance_bound_mm` what holds everywhere along the motion."""
+    def summary(self, clearance_m: float) -> TransferClearance:
+        """The motion's clearance against the cell's `clearance_m`."""
         c = self.clearance
-        return {"collision_free": bool(c.collision_free), "min_clearance_mm": c.min_clearance_m * 1000.0,
-                "min_clearance_proven": bool(c.minimum_proven),
-                "clearance_pair": list(c.pair), "clearance_bound_mm": c.bound_m * 1000.0,
-                "clearance_required_mm": clearance_m * 1000.0, "clearance_ok": bool(c.keeps(clearance_m)),
-                "replanned": self.replanned,
-                "planner_samples": self.path.samples if self.path is not None else 0}
+        return TransferClearance(bool(c.collision_free), c.min_clearance_m, bool(c.minimum_proven), tuple(c.pair),
+                                 c.bound_m, clearance_m, bool(c.keeps(clearance_m)), self.replanned,
+                                 self.path.samples if self.path is not None else 0)
+
+
+@dataclass(frozen=True)
+class TransferClearance:
+    """What `plan transfer` reports of the motion's clearance: `min_clearance_m` is exact on the meshes at the
+    sample the spheres put closest, `min_clearance_proven` whether it is also proven the smallest over the
+    samples, `bound_m` what holds everywhere along the motion; the cell's required clearance and whether the
+    motion keeps it (bound included); whether it was planned around the cell, and the planner's samples (0 when
+    it was not)."""
+
+    collision_free: bool
+    min_clearance_m: float
+    min_clearance_proven: bool
+    pair: tuple[str, str]
+    bound_m: float
+    required_m: float
+    keeps_required: bool
+    replanned: bool
+    planner_samples: int
+
+    def as_dict(self) -> dict:
+        return {"collision_free": self.collision_free, "min_clearance_mm": self.min_clearance_m * 1000.0,
+                "min_clearance_proven": self.min_clearance_proven, "clearance_pair": list(self.pair),
+                "clearance_bound_mm": self.bound_m * 1000.0, "clearance_required_mm": self.required_m * 1000.0,
+                "clearance_ok": self.keeps_required, "replanned": self.replanned,
+                "planner_samples": self.planner_samples}
 
 
 def free_span(waypoints: np.ndarray, J_first: np.ndarray, J_last: np.ndarray) -> tuple[int, int]:

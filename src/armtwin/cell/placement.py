@@ -175,13 +175,13 @@ def planned_cycle(cell: Cell, robot: RobotModel, world: CollisionModel, T_world_
     except (NoPath, ArmtwinError) as exc:
         return PlannedCycle(np.inf, np.inf, -np.inf, f"no hot transfer: {exc}")
     s = plan.summary
-    if not (s["feasible"] and s["clearance_ok"]):
-        return PlannedCycle(np.inf, s["duration_s"], s["min_clearance_mm"] / 1000.0,
+    if not (s.feasible and s.clearance.keeps_required):
+        return PlannedCycle(np.inf, s.duration_s, s.clearance.min_clearance_m,
                             "the hot transfer breaks a limit or the cell's clearance")
     here = placed(world, T_world_robot)
     limits = MotionBounds(payload_accel=cell.charge_accel_limit, tcp_speed=robot.tcp_speed)
     tool = robot.tool(cell.tool)
-    total, closest = s["duration_s"], s["min_clearance_mm"] / 1000.0
+    total, closest = s.duration_s, s.clearance.min_clearance_m
     for a, b in tour_moves(cell, names):
         Ja = ik_batch(robot, moved.pose(a)[None], tool=tool, config=cell.config)[0][0]
         Jb = ik_batch(robot, moved.pose(b)[None], near=Ja, tool=tool, config=cell.config)[0][0]
@@ -191,10 +191,10 @@ def planned_cycle(cell: Cell, robot: RobotModel, world: CollisionModel, T_world_
             motion = collision_free_motion(here, np.vstack([Ja, Jb]), (0, 1),
                                            lambda w: time_optimal(dyn, w, limits))
         except (CellCollision, NoPath) as exc:
-            return PlannedCycle(np.inf, s["duration_s"], closest, f"no move {a} → {b} keeps the clearance: {exc}")
+            return PlannedCycle(np.inf, s.duration_s, closest, f"no move {a} → {b} keeps the clearance: {exc}")
         closest = min(closest, motion.clearance.min_clearance_m)
         total += motion.trajectory.duration
-    return PlannedCycle(total, s["duration_s"], closest)
+    return PlannedCycle(total, s.duration_s, closest)
 
 
 @dataclass(frozen=True)

@@ -8,9 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
+from armtwin.cell.cell_io import Activity
 from armtwin.cell.cycle import CELL_PROGRAM, Cycle, robot_times, run_cycle
 from armtwin.cell.line import LineResult, simulate_line
 from armtwin.cell.model import Cell
+from armtwin.cell.program_results import CheckReport, LineTime, Tracking
 from armtwin.cell.programs import Setting, builtin_program_path, check_files, default_io_path
 from armtwin.model.robot import RobotModel
 
@@ -35,6 +37,113 @@ class Verdict:
         object.__setattr__(self, "limit", float(self.limit))
         object.__setattr__(self, "ok", bool(self.ok))
 
+    def as_dict(self) -> dict:
+        return {"name": self.name, "value": self.value, "limit": self.limit, "unit": self.unit, "ok": self.ok,
+                "note": self.note, "at_least": self.at_least}
+
+
+@dataclass(frozen=True)
+class ChargeMetrics:
+    """The charge at press close: its mean and skin temperature, the minimum skin temperature, the time budget
+    from the grip (None: over an hour), the time from the grip to the close."""
+
+    temperature_at_close_C: float
+    surface_temperature_at_close_C: float
+    min_close_temperature_C: float
+    time_budget_s: float | None
+    grip_to_close_s: float
+
+    def as_dict(self) -> dict:
+        return {"charge_temperature_at_close_C": self.temperature_at_close_C,
+                "charge_surface_temperature_at_close_C": self.surface_temperature_at_close_C,
+                "charge_min_close_temperature_C": self.min_close_temperature_C,
+                "charge_time_budget_s": self.time_budget_s, "charge_grip_to_close_s": self.grip_to_close_s}
+
+
+@dataclass(frozen=True)
+class LineMetrics:
+    """The line's good parts per hour, its bottleneck and each station's utilisation (a fraction)."""
+
+    throughput_parts_per_h: float
+    bottleneck: str
+    utilisation: tuple[tuple[str, float], ...]
+
+    def as_dict(self) -> dict:
+        return {"line_throughput_parts_per_h": self.throughput_parts_per_h, "line_bottleneck": self.bottleneck,
+                "line_utilisation": dict(self.utilisation)}
+
+
+@dataclass(frozen=True)
+class ClearanceMetrics:
+    """Along the cycle: the motion lines that collide, the smallest clearance (m) with its pair, file line and
+    program, and the cell's required clearance (m)."""
+
+    collisions: int
+    min_clearance_m: float
+    min_clearance_pair: tuple[str, str]
+    min_clearance_line: int
+    min_clearance_program: str
+    cell_clearance_m: float
+
+    def as_dict(self) -> dict:
+        return {"collisions": self.collisions, "min_clearance_mm": self.min_clearance_m * 1000.0,
+                "min_clearance_pair": list(self.min_clearance_pair), "min_clearance_line": self.min_clearance_line,
+                "min_clearance_program": self.min_clearance_program,
+                "cell_clearance_mm": self.cell_clearance_m * 1000.0}
+
+
+@dataclass(frozen=True)
+class CellMetrics:
+    """The flat metrics of metrics.json and `cell run --json` (full double precision): the program and cell, the
+    cycle and motion time (s), the mode and control law (None in kinematic mode), the charge's peak acceleration
+    while held, planned and closed-loop (None in kinematic mode), against its limit (m/s²); the closed loop's
+    tracking, the charge, the line and the clearance where they were measured; the critical path, every
+    verdict, the program check, and the time of every line."""
+
+    program: str
+    cell: str
+    cycle_time_s: float
+    motion_time_s: float
+    mode: str
+    control_law: str | None
+    peak_payload_accel_m_s2: float
+    measured_peak_payload_accel_m_s2: float | None
+    payload_accel_limit_m_s2: float
+    tracking: Tracking | None
+    charge: ChargeMetrics | None
+    line: LineMetrics | None
+    clearance: ClearanceMetrics | None
+    critical_path: tuple[Activity, ...]
+    verdicts: tuple[Verdict, ...]
+    check: CheckReport
+    lines: tuple[LineTime, ...]
+
+    @property
+    def ok(self) -> bool:
+        return all(v.ok for v in self.verdicts) and self.check.ok
+
+    def as_dict(self) -> dict:
+        m = {"program": self.program, "cell": self.cell, "cycle_time_s": self.cycle_time_s,
+             "motion_time_s": self.motion_time_s, "mode": self.mode, "controller": self.control_law,
+             "peak_payload_accel": self.peak_payload_accel_m_s2,
+             "measured_peak_payload_accel": self.measured_peak_payload_accel_m_s2,
+             "payload_accel_limit": self.payload_accel_limit_m_s2}
+        if self.tracking is not None:
+            m.update({"max_error_mm": self.tracking.max_error_mm, "rms_error_mm": self.tracking.rms_error_mm,
+                      "max_torque_ratio": self.tracking.max_torque_ratio})
+        for part in (self.charge, self.line, self.clearance):
+            if part is not None:
+                m.update(part.as_dict())
+        m["critical_path"] = [{"resource": a.resource, "activity": a.name, "start_s": a.start_s, "end_s": a.end_s}
+                              for a in self.critical_path]
+        m["verdicts"] = [v.as_dict() for v in self.verdicts]
+        m["ok"] = self.ok
+        m["check_ok"] = self.check.ok
+        m["diagnostics"] = [d.as_dict() for d in self.check.diagnostics]
+        m["points"] = [p.as_dict() for p in self.tracking.points] if self.tracking is not None else []
+        m["lines"] = [e.as_dict() for e in self.lines]
+        return m
+
 
 @dataclass(frozen=True)
 class CellRun:
@@ -43,7 +152,7 @@ class CellRun:
     cell: Cell
     robot: RobotModel
     cycle: Cycle
-    check: dict
+    check: CheckReport
     line: LineResult | None
     verdicts: tuple[Verdict, ...]
     peak_charge_accel_m_s2: float
@@ -53,44 +162,27 @@ class CellRun:
 
     @property
     def ok(self) -> bool:
-        return all(v.ok for v in self.verdicts) and self.check["ok"]
+        return all(v.ok for v in self.verdicts) and self.check.ok
 
-    def metrics(self) -> dict:
-        """The flat metrics of metrics.json (full double precision)."""
+    def metrics(self) -> CellMetrics:
+        """The flat metrics of metrics.json."""
         charge, s = self.cycle.charge, self.cycle.run.summary
-        m = {"program": s["program"], "cell": self.cell.name, "cycle_time_s": self.cycle.cycle_time_s,
-             "motion_time_s": s["motion_time_s"], "mode": s["mode"], "controller": self.control_law,
-             "peak_payload_accel": self.peak_charge_accel_m_s2,
-             "measured_peak_payload_accel": self.measured_peak_charge_accel_m_s2,
-             "payload_accel_limit": self.cell.charge_accel_limit}
-        for key in ("max_error_mm", "rms_error_mm", "max_torque_ratio"):
-            if key in s:
-                m[key] = s[key]
+        charge_metrics = line_metrics = clearance_metrics = None
         if charge is not None:
-            m.update({"charge_temperature_at_close_C": charge.at_close_C,
-                      "charge_surface_temperature_at_close_C": charge.surface_at_close_C,
-                      "charge_min_close_temperature_C": charge.min_close_temperature_C,
-                      "charge_time_budget_s": charge.budget_s,
-                      "charge_grip_to_close_s": charge.close_s - charge.grip_s})
+            charge_metrics = ChargeMetrics(charge.at_close_C, charge.surface_at_close_C, charge.min_close_temperature_C,
+                                           charge.budget_s, charge.close_s - charge.grip_s)
         if self.line is not None:
-            m.update({"line_throughput_parts_per_h": self.line.throughput_parts_per_h,
-                      "line_bottleneck": self.line.bottleneck,
-                      "line_utilisation": {st.name: st.utilisation for st in self.line.stations}})
+            line_metrics = LineMetrics(self.line.throughput_parts_per_h, self.line.bottleneck,
+                                       tuple((st.name, st.utilisation) for st in self.line.stations))
         if self.clearance is not None:
             closest = self.clearance.closest
-            m.update({"collisions": self.clearance.collisions, "min_clearance_mm": float(closest.min_clearance_m) * 1000.0,
-                      "min_clearance_pair": list(closest.pair), "min_clearance_line": closest.line,
-                      "min_clearance_program": closest.program,
-                      "cell_clearance_mm": self.clearance.clearance_m * 1000.0})
-        m["critical_path"] = [{"resource": a.resource, "activity": a.name, "start_s": a.start_s, "end_s": a.end_s}
-                              for a in self.cycle.critical_path]
-        m["verdicts"] = [dict(v.__dict__) for v in self.verdicts]
-        m["ok"] = self.ok
-        m["check_ok"] = self.check["ok"]
-        m["diagnostics"] = self.check["diagnostics"]
-        m["points"] = s.get("points", [])
-        m["lines"] = s["lines"]
-        return m
+            clearance_metrics = ClearanceMetrics(self.clearance.collisions, float(closest.min_clearance_m),
+                                                 tuple(closest.pair), closest.line, closest.program,
+                                                 self.clearance.clearance_m)
+        return CellMetrics(s.program, self.cell.name, self.cycle.cycle_time_s, s.motion_time_s, s.mode,
+                           self.control_law, self.peak_charge_accel_m_s2, self.measured_peak_charge_accel_m_s2,
+                           self.cell.charge_accel_limit, s.tracking, charge_metrics, line_metrics, clearance_metrics,
+                           tuple(self.cycle.critical_path), self.verdicts, self.check, s.lines)
 
 
 def _held(cycle: Cycle) -> tuple[float, float]:
@@ -141,7 +233,7 @@ def run_cell(setting: Setting, program: Path | None = None, io_path: Path | None
     if cycle.run.log is not None:
         verdicts.append(Verdict("charge acceleration while held (closed loop)", measured, cell.charge_accel_limit,
                                 "m/s²", measured <= cell.charge_accel_limit * 1.001, f"{control_law} control at 1 kHz"))
-        ratio = cycle.run.summary["max_torque_ratio"]
+        ratio = cycle.run.summary.tracking.max_torque_ratio
         verdicts.append(Verdict("peak torque / motor limit", ratio, 1.0, "", ratio <= 1.0, "the whole cycle"))
     if cycle.charge is not None:
         c = cycle.charge
@@ -183,7 +275,7 @@ def planned_transfer_cycle(folder: Path, setting: Setting, step_s: float = 0.1) 
     folder.mkdir(parents=True, exist_ok=True)
     plan = plan_hot_transfer(cell, robot=robot)
     exported = trajectory_program("TRANSFER", robot, robot.tool(cell.tool), plan.optimal, step_s, plan.dyn,
-                                  plan.summary["payload_accel_limit"])
+                                  plan.summary.payload_accel_limit_m_s2)
     text = write(exported.program)
     (folder / "TRANSFER.LS").write_text(text, encoding="latin-1")
     for name in (PLANNED_PROGRAM, GRIP_PROGRAM):

@@ -92,7 +92,7 @@ def transfer_tradeoff(cell: Cell, surroundings: Surroundings, limits=DEFAULT_LIM
     for a in sorted(limits):
         plan = plan_hot_transfer(cell, a)
         cooling = cool(cell.thermal, transfer_exposure(plan.optimal, plan.dyn, surroundings))
-        points.append(TradeoffPoint(a, plan.summary["duration_s"], plan.summary["peak_payload_accel"],
+        points.append(TradeoffPoint(a, plan.summary.duration_s, plan.summary.peak_payload_accel_m_s2,
                                     cooling.final_C, cooling.final_surface_C))
     within = [p for p in points if p.peak_accel_m_s2 <= cell.charge_accel_limit * (1 + 1e-6)]
     hot = [p for p in within if p.surface_close_temperature_C >= t_min]

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armtwin.cell.free_transfer import collision_free_motion, free_span
+from armtwin.cell.free_transfer import TransferClearance, collision_free_motion, free_span
 from armtwin.cell.model import Cell
 from armtwin.cell.world import cell_world
 from armtwin.dynamics import Payload, build_dynamics, tcp_acceleration
@@ -32,13 +32,53 @@ from armtwin.trajectory.transfer import line_deviation, transfer_waypoints
 
 
 @dataclass(frozen=True)
+class TransferSummary:
+    """`plan transfer`'s figures: armtwin's duration against the TP program's and the thesis's (s), each one's peak
+    charge acceleration (m/s²) and whether it keeps the limit (m/s²) with the charge (kg); how far the approach
+    strays from its straight line (m); the charge's jerk limit if one was asked for, its peak and 99th
+    percentile (m/s³); the positions passed; the clearance; and the feasibility report of armtwin's motion."""
+
+    duration_s: float
+    baseline_tp_s: float
+    baseline_thesis_s: float
+    peak_payload_accel_m_s2: float
+    payload_accel_limit_m_s2: float
+    feasible: bool
+    charge_kg: float
+    baseline_tp_peak_payload_accel_m_s2: float
+    baseline_thesis_peak_payload_accel_m_s2: float
+    baseline_tp_feasible: bool
+    baseline_thesis_feasible: bool
+    approach_line_deviation_m: float
+    payload_jerk_limit_m_s3: float | None
+    peak_payload_jerk_m_s3: float
+    p99_payload_jerk_m_s3: float
+    positions: tuple[str, ...]
+    clearance: TransferClearance
+    report: dict
+
+    def as_dict(self) -> dict:
+        return {"duration_s": self.duration_s, "baseline_tp_s": self.baseline_tp_s,
+                "baseline_thesis_s": self.baseline_thesis_s, "peak_payload_accel": self.peak_payload_accel_m_s2,
+                "payload_accel_limit": self.payload_accel_limit_m_s2, "feasible": self.feasible,
+                "charge_kg": self.charge_kg, "baseline_tp_peak_payload_accel": self.baseline_tp_peak_payload_accel_m_s2,
+                "baseline_thesis_peak_payload_accel": self.baseline_thesis_peak_payload_accel_m_s2,
+                "baseline_tp_feasible": self.baseline_tp_feasible,
+                "baseline_thesis_feasible": self.baseline_thesis_feasible,
+                "approach_line_deviation_mm": self.approach_line_deviation_m * 1000.0,
+                "payload_jerk_limit": self.payload_jerk_limit_m_s3, "peak_payload_jerk": self.peak_payload_jerk_m_s3,
+                "p99_payload_jerk": self.p99_payload_jerk_m_s3, "positions": list(self.positions),
+                **self.clearance.as_dict(), "report": self.report}
+
+
+@dataclass(frozen=True)
 class TransferPlan:
-    """The three motions, their reports, and the dynamics model (arm, tool, charge) they were judged with."""
+    """The three motions, their figures, and the dynamics model (arm, tool, charge) they were judged with."""
 
     optimal: Trajectory
     tp: Trajectory
     thesis: Trajectory
-    summary: dict
+    summary: TransferSummary
     dyn: object
 
 
@@ -90,31 +130,17 @@ def plan_hot_transfer(cell: Cell, payload_accel_limit: float | None = None, char
         p_end = np.linalg.norm(approach[:3, 3] - place[:3, 3])
         keep = np.linalg.norm(fk(robot, near_place, tool)[:, :3, 3] - place[:3, 3], axis=1) <= p_end + 1e-9
         deviation = line_deviation(robot, tool, near_place[keep], approach, place)
-    summary = {
-        "duration_s": optimal.duration,
-        "baseline_tp_s": tp.duration,
-        "baseline_thesis_s": thesis.duration,
-        "peak_payload_accel": reports["optimal"]["peak_payload_accel"],
-        "payload_accel_limit": limit,
-        "feasible": reports["optimal"]["feasible"],
-        "charge_kg": mass,
-        "baseline_tp_peak_payload_accel": reports["tp"]["peak_payload_accel"],
-        "baseline_thesis_peak_payload_accel": reports["thesis"]["peak_payload_accel"],
-        "baseline_tp_feasible": reports["tp"]["feasible"],
-        "baseline_thesis_feasible": reports["thesis"]["feasible"],
-        "approach_line_deviation_mm": deviation * 1000.0,
-        "payload_jerk_limit": payload_jerk,
-        **_jerk(dyn, optimal),
-        "positions": spec.names,
-        **free.summary(world.clearance),
-        "report": reports["optimal"],
-    }
+    peak_jerk, p99_jerk = _jerk(dyn, optimal)
+    summary = TransferSummary(
+        optimal.duration, tp.duration, thesis.duration, reports["optimal"]["peak_payload_accel"], limit,
+        reports["optimal"]["feasible"], mass, reports["tp"]["peak_payload_accel"],
+        reports["thesis"]["peak_payload_accel"], reports["tp"]["feasible"], reports["thesis"]["feasible"], deviation,
+        payload_jerk, peak_jerk, p99_jerk, tuple(spec.names), free.summary(world.clearance), reports["optimal"])
     return TransferPlan(optimal, tp, thesis, summary, dyn)
 
 
-def _jerk(dyn, traj: Trajectory) -> dict:
+def _jerk(dyn, traj: Trajectory) -> tuple[float, float]:
     """Peak and 99th-percentile jerk of the charge (m/s³), by differences of its exact acceleration."""
     accel = tcp_acceleration(dyn, dyn.create_data(), traj.J, traj.J_dot, traj.J_ddot)
     jerk = np.linalg.norm(np.diff(accel, axis=0), axis=1) / traj.dt
-    return {"peak_payload_jerk": float(jerk.max()), "p99_payload_jerk": float(np.percentile(jerk, 99))}
-
+    return float(jerk.max()), float(np.percentile(jerk, 99))

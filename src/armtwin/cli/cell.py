@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 import typer
@@ -18,27 +18,31 @@ from armtwin.cli.exits import CELL_SAYS_NO, EXIT_INPUT, exits_cleanly
 from armtwin.cli.exits import EXIT_REFUSED as EXIT_NO
 from armtwin.errors import ArmtwinError
 
+if TYPE_CHECKING:
+    from armtwin.cell.free_transfer import TransferClearance
+    from armtwin.cell.program_results import RunSummary
+
 cell_app = typer.Typer(no_args_is_help=True, help="The cell: stations, clearances, placement, the full cycle, the line's takt.")
 out = Console(width=None if sys.stdout.isatty() else 150)
 err = Console(stderr=True, width=None if sys.stderr.isatty() else 150)
 
 
-def clearance_line(summary: dict) -> str:
+def clearance_line(c: TransferClearance) -> str:
     """One line on the transfer's clearance."""
-    verdict = "collision-free" if summary["collision_free"] else "COLLIDES"
-    kept = "keeps" if summary["clearance_ok"] else "does NOT keep"
-    how = ", planned around the cell" if summary["replanned"] else ""
-    closest = "closest" if summary.get("min_clearance_proven", True) else "sphere-closest sample"
-    return (f"{verdict}{how}: {closest} {summary['min_clearance_mm']:.1f} mm ({' and '.join(summary['clearance_pair'])}), "
-            f"at least {summary['clearance_bound_mm']:.1f} mm between samples; {kept} the cell's "
-            f"{summary['clearance_required_mm']:.0f} mm")
+    verdict = "collision-free" if c.collision_free else "COLLIDES"
+    kept = "keeps" if c.keeps_required else "does NOT keep"
+    how = ", planned around the cell" if c.replanned else ""
+    closest = "closest" if c.min_clearance_proven else "sphere-closest sample"
+    return (f"{verdict}{how}: {closest} {c.min_clearance_m * 1000.0:.1f} mm ({' and '.join(c.pair)}), "
+            f"at least {c.bound_m * 1000.0:.1f} mm between samples; {kept} the cell's "
+            f"{c.required_m * 1000.0:.0f} mm")
 
 
-def stopped_by_cell(summary: dict) -> None:
+def stopped_by_cell(summary: RunSummary) -> None:
     """When a run stopped at a line the cell forbids: that line on stderr and exit code 1."""
-    stop = summary.get("stopped_by_cell")
-    if stop:
-        err.print(f"error: line {stop['line']} (TP line {stop['number']}: {stop['text'].strip()}): {stop['message']}; "
+    stop = summary.stopped_by_cell
+    if stop is not None:
+        err.print(f"error: line {stop.line} (TP line {stop.number}: {stop.text.strip()}): {stop.message}; "
                   "the virtual controller "
                   "stopped there", markup=False, highlight=False, soft_wrap=True)
         raise typer.Exit(EXIT_NO)
@@ -160,15 +164,14 @@ def cell_run(
 
     result = run_cell(resolve(None, cell), program, io, mode, control_law)
     if as_json:
-        print(json.dumps(result.metrics()))
+        print(json.dumps(result.metrics().as_dict()))
     else:
         out.print(verdict_table(result))
-        m = result.metrics()
         path = " → ".join(f"{a.resource}: {a.name}" for a in result.cycle.critical_path if a.resource != "robot")
-        out.print(f"cycle {m['cycle_time_s']:.2f} s; critical beside the robot: {path or 'nothing, the robot alone'}",
-                  markup=False, highlight=False)
-        if "line_throughput_parts_per_h" in m:
-            out.print(f"line: {m['line_throughput_parts_per_h']:.1f} good parts/h, bottleneck {m['line_bottleneck']}",
+        out.print(f"cycle {result.cycle.cycle_time_s:.2f} s; critical beside the robot: "
+                  f"{path or 'nothing, the robot alone'}", markup=False, highlight=False)
+        if result.line is not None:
+            out.print(f"line: {result.line.throughput_parts_per_h:.1f} good parts/h, bottleneck {result.line.bottleneck}",
                       markup=False, highlight=False)
     if not result.ok:
         raise typer.Exit(EXIT_NO)
@@ -188,8 +191,8 @@ def verdict_table(result) -> Table:
 
 
 def transfer_tradeoff_view(cell_name: Optional[str], min_close_temp: Optional[float], plot: Optional[Path]):
-    """The trade-off curve of `plan transfer --tradeoff`: (its JSON, a table, the figure or None, whether a
-    transfer meets both the acceleration limit and the minimum press-close temperature)."""
+    """The trade-off curve of `plan transfer --tradeoff` (cell/tradeoff.py's Tradeoff), its table, and its figure
+    or None."""
     from armtwin.cell.cycle import run_cycle
     from armtwin.cell.programs import resolve
     from armtwin.cell.tradeoff import cycle_surroundings, transfer_tradeoff
@@ -213,4 +216,4 @@ def transfer_tradeoff_view(cell_name: Optional[str], min_close_temp: Optional[fl
         choice = " + ".join(label for label, q in (("fastest", curve.fastest), ("gentlest", curve.gentlest)) if q == p)
         table.add_row(f"{p.accel_limit_m_s2:g}", f"{p.duration_s:.3f}", f"{p.peak_accel_m_s2:.2f}",
                       f"{p.close_temperature_C:.2f}", f"{p.surface_close_temperature_C:.2f}", choice)
-    return curve.as_dict(), table, figure, curve.fastest is not None
+    return curve, table, figure

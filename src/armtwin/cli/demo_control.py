@@ -99,7 +99,7 @@ def run_control_demo(model: RobotModel, folder: Path, console: Console) -> list[
     cell = load_cell()
     plan = plan_hot_transfer(cell)
     console.print(transfer_table(cell.title, plan.summary))
-    console.print(f"charge {plan.summary['charge_kg']:g} kg, acceleration limit {plan.summary['payload_accel_limit']:g} "
+    console.print(f"charge {plan.summary.charge_kg:g} kg, acceleration limit {plan.summary.payload_accel_limit_m_s2:g} "
                   "m/s² (assumptions, in the cell file)")
     figures.append(transfer_figure(plan, folder))
     return figures

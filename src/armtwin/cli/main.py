@@ -582,33 +582,33 @@ def plan_transfer(
     plot = parse.figure_folder(plot)
     plan = plan_hot_transfer(the_cell, payload_accel, charge, payload_jerk=payload_jerk, robot=model)
     summary = plan.summary
-    judgement = judge(plan.dyn, plan.optimal, summary["payload_accel_limit"] if summary["charge_kg"] > 0 else None,
+    judgement = judge(plan.dyn, plan.optimal, summary.payload_accel_limit_m_s2 if summary.charge_kg > 0 else None,
                       model.tcp_speed)
-    if plot is not None:
-        summary["figure"] = str(transfer_figure(plan, plot))
-    curve = None
+    figure = transfer_figure(plan, plot) if plot is not None else None
+    curve = curve_table = curve_figure = None
     if tradeoff or min_close_temp is not None:
         from armtwin.cli.cell import transfer_tradeoff_view
 
-        summary["tradeoff"], curve, curve_figure, meets = transfer_tradeoff_view(cell, min_close_temp, plot)
-        if curve_figure is not None:
-            summary["tradeoff_figure"] = str(curve_figure)
+        curve, curve_table, curve_figure = transfer_tradeoff_view(cell, min_close_temp, plot)
     if as_json:
-        print(json.dumps({**summary, **_judged_json(judgement)}))
+        written = ({"figure": str(figure)} if figure is not None else {}) | (
+            {"tradeoff": curve.as_dict()} if curve is not None else {}) | (
+            {"tradeoff_figure": str(curve_figure)} if curve_figure is not None else {})
+        print(json.dumps({**summary.as_dict(), **written, **_judged_json(judgement)}))
     else:
         out.print(transfer_table(the_cell.title, summary))
-        out.print(f"charge {summary['charge_kg']:g} kg, acceleration limit {summary['payload_accel_limit']:g} m/s² "
+        out.print(f"charge {summary.charge_kg:g} kg, acceleration limit {summary.payload_accel_limit_m_s2:g} m/s² "
                   "(an assumption; --payload-accel)")
-        out.print(clearance_line(summary), markup=False, highlight=False)
+        out.print(clearance_line(summary.clearance), markup=False, highlight=False)
         _print_judgement(judgement, plan.optimal.duration)
-        if curve is not None:
-            out.print(curve)
-        for key in ("figure", "tradeoff_figure"):
-            if key in summary:
-                out.print(f"wrote {summary[key]}")
-    if curve is not None and not meets:
+        if curve_table is not None:
+            out.print(curve_table)
+        for path in (figure, curve_figure):
+            if path is not None:
+                out.print(f"wrote {path}")
+    if curve is not None and curve.fastest is None:
         err.print(f"no transfer within the charge's acceleration limit keeps its skin at "
-                  f"{summary['tradeoff']['min_close_temperature_C']:g} °C until the press closes", markup=False)
+                  f"{curve.min_close_temperature_C:g} °C until the press closes", markup=False)
         raise typer.Exit(EXIT_REFUSED)
     _refuse_if_broken(judgement)
 
@@ -626,16 +626,16 @@ def tp_check(
 
     report = check_files(files, resolve(robot, cell))
     if as_json:
-        print(json.dumps(report))
+        print(json.dumps(report.as_dict()))
     else:
-        out.print(f"judged with {report['setting']}", markup=False, highlight=False, soft_wrap=True)
-        for d in report["diagnostics"]:
-            out.print(f"{d['file']}:{d['line']}:{d['col']}: {d['severity']}: {d['message']} [{d['code']}]",
+        out.print(f"judged with {report.setting}", markup=False, highlight=False, soft_wrap=True)
+        for fd in report.diagnostics:
+            d = fd.diagnostic
+            out.print(f"{fd.file}:{d.line}:{d.col}: {d.severity}: {d.message} [{d.code}]",
                       markup=False, highlight=False, soft_wrap=True)
-        errors = sum(d["severity"] == "error" for d in report["diagnostics"])
-        warnings = len(report["diagnostics"]) - errors
-        out.print(f"{len(files)} file(s): {errors} error(s), {warnings} warning(s)", markup=False, highlight=False)
-    if not report["ok"]:
+        out.print(f"{len(files)} file(s): {report.errors} error(s), {report.warnings} warning(s)", markup=False,
+                  highlight=False)
+    if not report.ok:
         raise typer.Exit(EXIT_REFUSED)
 
 
@@ -682,38 +682,39 @@ def tp_run(
     setting = resolve(robot, cell)
     run = run_program(path, setting if model is None else replace(setting, robot=model), io_path, mode, controller,
                       cycles, wait_timeout, tuple(breakpoint), max_time)
+    summary = run.summary
     if as_json:
-        print(json.dumps(run.summary))
-        if run.summary["timed_out"]:
+        print(json.dumps(summary.as_dict()))
+        if summary.timed_out:
             raise typer.Exit(EXIT_REFUSED)
-        stopped_by_cell(run.summary)
+        stopped_by_cell(summary)
         return
-    out.print(f"run with {run.summary['setting']}", markup=False, highlight=False)
-    table = compact_table(f"{run.program.name}: {run.summary['cycle_time_s']:.2f} s simulated ({mode})")
+    out.print(f"run with {summary.setting}", markup=False, highlight=False)
+    table = compact_table(f"{run.program.name}: {summary.cycle_time_s:.2f} s simulated ({mode})")
     for name in ("line", "instruction", "start s", "end s"):
         table.add_column(name, justify="right" if name != "instruction" else "left")
-    for e in run.summary["lines"]:
-        table.add_row(str(e["number"] or e["line"]), e["text"], f"{e['start_s']:.2f}", f"{e['end_s']:.2f}")
+    for e in summary.lines:
+        table.add_row(str(e.number or e.line), e.text, f"{e.start_s:.2f}", f"{e.end_s:.2f}")
     out.print(table)
-    for note in run.summary["notes"]:
+    for note in summary.notes:
         out.print(f"note: {note}", markup=False, highlight=False, soft_wrap=True)
-    stop = run.summary["stopped_at"]
+    stop = summary.stopped_at
     if stop is not None:
-        out.print(f"stopped before line {stop['number']} ({stop['text']}) at t = {run.cycle_time_s:.2f} s", markup=False)
-        out.print("registers: " + (", ".join(f"R[{k}]={v:g}" for k, v in stop["R"].items()) or "none set"), markup=False)
+        out.print(f"stopped before line {stop.number} ({stop.text}) at t = {run.cycle_time_s:.2f} s", markup=False)
+        out.print("registers: " + (", ".join(f"R[{k}]={v:g}" for k, v in stop.registers) or "none set"), markup=False)
         out.print("I/O: " + (", ".join(f"{k}={'ON' if v == 1.0 else 'OFF' if v == 0.0 else f'{v:g}'}"
-                                     for k, v in stop["io"].items()) or "none set"), markup=False)
-        out.print("joints (deg): " + " ".join(f"{v:.3f}" for v in stop["joints_deg"]), markup=False)
-        out.print(f"LPOS in UF {stop['uframe']}, UT {stop['utool']} (mm, deg): "
-                  + " ".join(f"{v:.3f}" for v in stop["lpos_xyzwpr"]), markup=False)
-    if run.summary["timed_out"]:
+                                     for k, v in stop.io) or "none set"), markup=False)
+        out.print("joints (deg): " + " ".join(f"{v:.3f}" for v in stop.joints_deg), markup=False)
+        out.print(f"LPOS in UF {stop.uframe}, UT {stop.utool} (mm, deg): "
+                  + " ".join(f"{v:.3f}" for v in stop.lpos_xyzwpr_mm_deg), markup=False)
+    if summary.timed_out:
         err.print(f"error: the run reached the simulated-time cap of {max_time:g} s (--max-time) before it ended",
                   markup=False)
         raise typer.Exit(EXIT_REFUSED)
-    if mode == "dynamic":
-        out.print(f"{controller}: max tracking error {run.summary['max_error_mm']:.3f} mm, peak torque "
-                  f"{run.summary['max_torque_ratio']:.2f} of the limits")
-    stopped_by_cell(run.summary)
+    if summary.tracking is not None:
+        out.print(f"{controller}: max tracking error {summary.tracking.max_error_mm:.3f} mm, peak torque "
+                  f"{summary.tracking.max_torque_ratio:.2f} of the limits")
+    stopped_by_cell(summary)
 
 
 @tp_app.command("export")
@@ -741,7 +742,7 @@ def tp_export(
     cell = load_cell()
     plan = plan_hot_transfer(cell)
     robot = load_robot(cell.robot)
-    limit = plan.summary["payload_accel_limit"]
+    limit = plan.summary.payload_accel_limit_m_s2
     if step is None:
         exported = reproduce_plan(name, robot, robot.tool(cell.tool), plan.optimal, plan.dyn, limit, max_deviation)
     else:

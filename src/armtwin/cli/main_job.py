@@ -12,6 +12,7 @@ import io
 import json
 import platform
 import sys
+from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -21,7 +22,9 @@ from rich.progress import Progress
 from armtwin import __version__
 from armtwin.cell.line import LINE_KEYS
 from armtwin.cell.programs import builtin_program_path, default_io_path, run_program
+from armtwin.cell.run import CellMetrics
 from armtwin.cell.thermal import THERMAL_KEYS
+from armtwin.cell.tradeoff import Tradeoff
 from armtwin.report import control_figures as cf
 from armtwin.report.process_figures import charge_temperature_figure, gantt_figure, line_figure, tradeoff_figure
 from armtwin.report.html import figure, page, preformatted, table, verdict_table
@@ -44,6 +47,30 @@ WALKTHROUGH_CAPTIONS = {
     "collapse_xyz": "§5.1: zero torque, the arm falls",
     "hot_transfer": "§1.3: the hot transfer, armtwin's against the TP program's and the thesis's",
 }
+
+
+@dataclass(frozen=True)
+class JobMetrics:
+    """metrics.json: the cell's cycle (cell/run.py's CellMetrics) and the main job's comparisons: the thesis's
+    program's cycle, armtwin's planned transfer and the cell's cycle with it (s), that cycle's peak charge
+    acceleration while held (m/s²), the transfer's trade-off curve, and the line's output against the robot's
+    cycle time ((robot cycle s, good parts/h) pairs)."""
+
+    cell: CellMetrics
+    thesis_program_cycle_time_s: float
+    transfer_s: float
+    planned_transfer_cycle_time_s: float
+    planned_transfer_peak_payload_accel_m_s2: float
+    transfer_tradeoff: Tradeoff
+    line_output_vs_robot_cycle: tuple[tuple[float, float], ...]
+
+    def as_dict(self) -> dict:
+        return {**self.cell.as_dict(), "thesis_program_cycle_time_s": self.thesis_program_cycle_time_s,
+                "transfer_s": self.transfer_s, "planned_transfer_cycle_time_s": self.planned_transfer_cycle_time_s,
+                "planned_transfer_peak_payload_accel": self.planned_transfer_peak_payload_accel_m_s2,
+                "transfer_tradeoff": self.transfer_tradeoff.as_dict(),
+                "line_output_vs_robot_cycle": [{"robot_cycle_s": c, "parts_per_h": p}
+                                               for c, p in self.line_output_vs_robot_cycle]}
 
 
 def _budget(seconds: float | None) -> str:
@@ -95,7 +122,7 @@ def _verdicts_section(result) -> str:
     for v in result.verdicts:
         bound = f"{'≥' if v.at_least else '≤'} {v.limit:g} {v.unit}".strip()
         rows.append((v.name, f"{v.value:.2f} {v.unit}".strip(), bound, v.ok, v.note))
-    rows.append(("program check", f"{len(result.check['diagnostics'])} diagnostics", "no error", result.check["ok"],
+    rows.append(("program check", f"{len(result.check.diagnostics)} diagnostics", "no error", result.check.ok,
                  "tp check of the cycle's programs against the cell's frames and the robot's limits"))
     if result.clearance is None:
         rows.append(("clearance to the cell, collisions", "—", "—", None, "the cell file has no obstacles"))
@@ -217,16 +244,16 @@ def _transfer_section(plan, curve, folder: Path) -> str:
     from armtwin.cli.views import transfer_figure
 
     s = plan.summary
-    rows = [["armtwin (TOPP-RA)", f"{s['duration_s']:.3f}", f"{s['peak_payload_accel']:.2f}", "yes" if s["feasible"] else "NO"],
-            ["TP program (J 80 % FINE, L 1500 mm/sec FINE)", f"{s['baseline_tp_s']:.3f}",
-             f"{s['baseline_tp_peak_payload_accel']:.2f}", "yes" if s["baseline_tp_feasible"] else "NO"],
-            ["thesis (a point every 2 s)", f"{s['baseline_thesis_s']:.3f}",
-             f"{s['baseline_thesis_peak_payload_accel']:.2f}", "yes" if s["baseline_thesis_feasible"] else "NO"]]
+    rows = [["armtwin (TOPP-RA)", f"{s.duration_s:.3f}", f"{s.peak_payload_accel_m_s2:.2f}", "yes" if s.feasible else "NO"],
+            ["TP program (J 80 % FINE, L 1500 mm/sec FINE)", f"{s.baseline_tp_s:.3f}",
+             f"{s.baseline_tp_peak_payload_accel_m_s2:.2f}", "yes" if s.baseline_tp_feasible else "NO"],
+            ["thesis (a point every 2 s)", f"{s.baseline_thesis_s:.3f}",
+             f"{s.baseline_thesis_peak_payload_accel_m_s2:.2f}", "yes" if s.baseline_thesis_feasible else "NO"]]
     points = [[f"{p.accel_limit_m_s2:g}", f"{p.duration_s:.3f}", f"{p.peak_accel_m_s2:.2f}", f"{p.close_temperature_C:.2f}",
                f"{p.surface_close_temperature_C:.2f}",
                " + ".join(label for label, q in (("fastest", curve.fastest), ("gentlest", curve.gentlest)) if q == p)]
               for p in curve.points]
-    return (table(["motion " + " → ".join(s["positions"]), "duration s", "peak charge accel m/s²", "within the limit"], rows)
+    return (table(["motion " + " → ".join(s.positions), "duration s", "peak charge accel m/s²", "within the limit"], rows)
             + figure(transfer_figure(plan, folder), "the hot transfer: joints, TCP speed, charge acceleration")
             + figure(tradeoff_figure(curve, folder / "transfer_tradeoff.png"),
                      "speed against acceleration against temperature at press close")
@@ -263,7 +290,7 @@ def _line_section(result, sweep, folder: Path) -> str:
 
 
 def _tracking_section(result, folder: Path) -> str:
-    log, s = result.cycle.run.log, result.cycle.run.summary
+    log, tracking = result.cycle.run.log, result.cycle.run.summary.tracking
     figures = [
         (cf.xyz_tracking_figure(log, folder / "cycle_xyz.png", "one cycle: TCP X, Y, Z against desired (fig. 5.15)"),
          "TCP against the desired path (thesis fig. 5.15)"),
@@ -272,11 +299,12 @@ def _tracking_section(result, folder: Path) -> str:
         (cf.xy_path_figure({"workspace": log}, folder / "cycle_xy.png", "one cycle: X/Y path (fig. 5.18)"),
          "X/Y path (fig. 5.18)"),
     ]
-    return (table(["measure", "value"], [["max / rms tracking error, mm", f"{s['max_error_mm']:.3f} / {s['rms_error_mm']:.3f}"],
-                                         ["peak torque / motor limit", f"{s['max_torque_ratio']:.2f}"]])
+    return (table(["measure", "value"], [["max / rms tracking error, mm",
+                                          f"{tracking.max_error_mm:.3f} / {tracking.rms_error_mm:.3f}"],
+                                         ["peak torque / motor limit", f"{tracking.max_torque_ratio:.2f}"]])
             + "".join(figure(p, c) for p, c in figures)
             + table(["program", "file line", "point", "error mm"],
-                    [[p["program"], p["line"], p["point"], f"{p['error_mm']:.3f}"] for p in s["points"]]))
+                    [[p.program, p.line, p.point, f"{p.error_mm:.3f}"] for p in tracking.points]))
 
 
 def _timing_figure(dyn, thesis_run, interval: float, path: Path) -> Path:
@@ -296,9 +324,8 @@ def _timing_figure(dyn, thesis_run, interval: float, path: Path) -> Path:
 
 def _thesis_section(result, thesis_run, interval: float, folder: Path) -> str:
     thesis_cycle = thesis_run.cycle_time_s
-    s = thesis_run.summary
     moves = sum(1 for _, traj in thesis_run.motions if traj.duration > 0)  # the first point is where it starts
-    two_s = thesis_cycle - s["motion_time_s"] + interval * moves  # fig. 5.15: the sequence ends at 32 s
+    two_s = thesis_cycle - thesis_run.summary.motion_time_s + interval * moves  # fig. 5.15: the sequence ends at 32 s
     rows = [["the thesis's PRESS_CYCLE (appendix H) as written: J 80 %, L 1500 mm/sec, WAIT 50 s", f"{thesis_cycle:.2f}"],
             [f"the same with the thesis's timing, a point every {interval:g} s (§5.5)", f"{two_s:.2f}"],
             ["the cell's cycle with the gripper change (CELL_CYCLE + GRIP_CHG)", f"{result.cycle.cycle_time_s:.2f}"]]
@@ -307,7 +334,7 @@ def _thesis_section(result, thesis_run, interval: float, folder: Path) -> str:
                      f"the thesis program's motion with TP semantics beside its points every {interval:g} s"))
 
 
-def run_main_job(folder: Path, console: Console, robot_name: str | None = None) -> dict:
+def run_main_job(folder: Path, console: Console, robot_name: str | None = None) -> JobMetrics:
     """Run and report the embedded cell; returns the metrics written to metrics.json."""
     from armtwin.cell.line import robot_time_sweep
     from armtwin.cell.programs import resolve
@@ -337,14 +364,9 @@ def run_main_job(folder: Path, console: Console, robot_name: str | None = None) 
         walkthrough = run_demo(load_robot(robot_name), folder, record)
         progress.update(task, advance=1, description="writing the report")
         interval = cell.transfer.thesis_point_interval_s
-        metrics = result.metrics()
-        metrics["thesis_program_cycle_time_s"] = thesis_run.cycle_time_s
-        metrics["transfer_s"] = plan.summary["duration_s"]
-        metrics["planned_transfer_cycle_time_s"] = planned.cycle_time_s
-        metrics["planned_transfer_peak_payload_accel"] = planned_peak
-        metrics["transfer_tradeoff"] = curve.as_dict()
-        metrics["line_output_vs_robot_cycle"] = [{"robot_cycle_s": c, "parts_per_h": p} for c, p in sweep]
-        (folder / "metrics.json").write_text(json.dumps(metrics, indent=1))
+        metrics = JobMetrics(result.metrics(), thesis_run.cycle_time_s, plan.summary.duration_s,
+                             planned.cycle_time_s, planned_peak, curve, tuple(sweep))
+        (folder / "metrics.json").write_text(json.dumps(metrics.as_dict(), indent=1))
         sections = [
             ("What ran", _setup_section(result, command)),
             ("Verdicts", _verdicts_section(result)),
@@ -359,8 +381,8 @@ def run_main_job(folder: Path, console: Console, robot_name: str | None = None) 
             ("Tracking along the cycle (thesis §5.5)", _tracking_section(result, folder)),
             ("Against the thesis's program", _thesis_section(result, thesis_run, interval, folder)),
             ("Time of every line", table(["program", "file line", "instruction", "start s", "end s"],
-                                         [[e["program"], e["line"], e["text"], f"{e['start_s']:.2f}", f"{e['end_s']:.2f}"]
-                                          for e in result.cycle.run.summary["lines"]])),
+                                         [[e.program, e.line, e.text, f"{e.start_s:.2f}", f"{e.end_s:.2f}"]
+                                          for e in result.cycle.run.summary.lines])),
             ("The thesis's chapters 4 and 5 on armtwin", preformatted(record.export_text())
              + "".join(figure(p, WALKTHROUGH_CAPTIONS.get(Path(p).stem, Path(p).stem)) for p in walkthrough)),
         ]
@@ -375,18 +397,18 @@ def _summary(console: Console, result, report: Path, folder: Path) -> None:
     """A few lines: the cycle, the verdicts, the charge, the line, and where the report is."""
     m = result.metrics()
     console.rule(f"[bold]main job[/bold]: {result.cell.title}")
-    console.print(f"cycle {m['cycle_time_s']:.2f} s ({m['program']} + GRIP_CHG, {result.control_law} control); "
-                  f"program check {'OK' if m['check_ok'] else 'has errors'}", highlight=False)
+    console.print(f"cycle {m.cycle_time_s:.2f} s ({m.program} + GRIP_CHG, {result.control_law} control); "
+                  f"program check {'OK' if m.check.ok else 'has errors'}", highlight=False)
     for v in result.verdicts:
         bound = f"{'≥' if v.at_least else '≤'} {v.limit:g}"
         mark = "[green]OK[/green]" if v.ok else "[red]BROKEN[/red]"
         console.print(f"  {mark} {v.name}: {v.value:.2f} {v.unit} ({bound} {v.unit})", highlight=False)
-    if "charge_temperature_at_close_C" in m:
-        console.print(f"charge at press close: {m['charge_temperature_at_close_C']:.1f} °C mean, "
-                      f"{m['charge_surface_temperature_at_close_C']:.1f} °C skin; budget {_budget(m['charge_time_budget_s'])}",
+    if m.charge is not None:
+        console.print(f"charge at press close: {m.charge.temperature_at_close_C:.1f} °C mean, "
+                      f"{m.charge.surface_temperature_at_close_C:.1f} °C skin; budget {_budget(m.charge.time_budget_s)}",
                       highlight=False)
-    if "line_throughput_parts_per_h" in m:
-        console.print(f"line: {m['line_throughput_parts_per_h']:.1f} good parts/h, bottleneck {m['line_bottleneck']}",
+    if m.line is not None:
+        console.print(f"line: {m.line.throughput_parts_per_h:.1f} good parts/h, bottleneck {m.line.bottleneck}",
                       highlight=False)
     console.print(f"metrics: {folder / 'metrics.json'}")
     console.print(f"report: {report}")

@@ -156,7 +156,7 @@ def placement_batch(cell: Cell, payload_accel: float | None, offsets: list[tuple
         moved = replace(cell, positions={name: shift @ T for name, T in cell.positions.items()})
         try:
             plan = plan_hot_transfer(moved, payload_accel_limit=payload_accel, rate_hz=250.0)
-            rows.append(PlacementRow(dx, dy, float(plan.summary["duration_s"]), ""))
+            rows.append(PlacementRow(dx, dy, float(plan.summary.duration_s), ""))
         except (ArmtwinError, KeyError) as exc:
             rows.append(PlacementRow(dx, dy, None, str(exc).splitlines()[0]))
     return rows
