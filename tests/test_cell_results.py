@@ -125,3 +125,30 @@ def test_the_transfers_clearance_is_the_plans_in_metres():
     assert d["duration_s"] == plan.optimal.duration and d["baseline_tp_s"] == plan.tp.duration
     assert d["payload_accel_limit"] == cell.charge_accel_limit and d["positions"] == cell.transfer.names
     assert plan.summary.peak_payload_accel_m_s2 <= cell.charge_accel_limit * 1.001
+
+
+def test_the_cell_metrics_hold_the_cycles_figures_in_their_units():
+    from armtwin.cell.run import run_cell
+
+    result = run_cell(resolve(), mode="kinematic")
+    m = result.metrics()
+    cell, charge = result.cell, result.cycle.charge
+    assert m.control_law is None and m.tracking is None and m.measured_peak_payload_accel_m_s2 is None
+    assert m.cycle_time_s == result.cycle.cycle_time_s == pytest.approx(sum(a.end_s - a.start_s for a in m.critical_path))
+    closest = min(result.clearance.motions, key=lambda c: c.min_clearance_m)
+    assert m.clearance.min_clearance_m == closest.min_clearance_m and m.clearance.min_clearance_pair == closest.pair
+    assert m.clearance.cell_clearance_m == cell.geometry.clearance
+    shown = next(v for v in m.verdicts if v.name == "minimum clearance along the cycle")
+    assert shown.unit == "mm" and shown.value == pytest.approx(m.clearance.min_clearance_m * 1000.0)
+    assert m.charge.grip_to_close_s == pytest.approx(charge.close_s - charge.grip_s)
+    assert m.charge.surface_temperature_at_close_C < m.charge.temperature_at_close_C
+    assert m.line.throughput_parts_per_h == result.line.throughput_parts_per_h
+    assert sum(u for _, u in m.line.utilisation) > 0.0 and all(0.0 <= u <= 1.0 for _, u in m.line.utilisation)
+    assert m.ok == result.ok == (all(v.ok for v in m.verdicts) and m.check.ok)
+    d = json.loads(json.dumps(m.as_dict()))
+    assert d["min_clearance_mm"] == m.clearance.min_clearance_m * 1000.0
+    assert d["cell_clearance_mm"] == pytest.approx(1000.0 * cell.geometry.clearance)
+    assert d["payload_accel_limit"] == cell.charge_accel_limit and d["controller"] is None
+    assert "max_error_mm" not in d and d["points"] == [] and d["check_ok"] == m.check.ok
+    assert d["lines"][-1]["end_s"] == m.lines[-1].end_s and len(d["lines"]) == len(result.cycle.run.summary.lines)
+    assert d["line_utilisation"] == dict(m.line.utilisation)
