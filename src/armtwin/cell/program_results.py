@@ -5,9 +5,13 @@ the JSON the commands print (mm and degrees only where the pendant shows them)."
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from armtwin.cell.verdicts import LineVerdict, MotionClearance
 from armtwin.tp.check import Diagnostic
+
+if TYPE_CHECKING:
+    from armtwin.simulation.metrics import TrackingMetrics
 
 
 @dataclass(frozen=True)
@@ -143,8 +147,13 @@ class Tracking:
     control_law: str
     points: tuple[PointError, ...]
 
-    def __post_init__(self):
-        object.__setattr__(self, "torque_ratio_per_joint", tuple(float(r) for r in self.torque_ratio_per_joint))
+    @classmethod
+    def of(cls, m: TrackingMetrics, payloads: tuple[PayloadChange, ...], control_law: str,
+           points: tuple[PointError, ...]) -> Tracking:
+        """A run's tracking from simulation/metrics.py's figures over its log (a path has no settling)."""
+        return cls(payloads, m.max_error_mm, m.rms_error_mm, m.final_error_mm, m.max_torque_ratio,
+                   tuple(m.torque_ratio_per_joint), m.max_joint_error_deg, m.peak_tcp_accel_m_s2, m.duration_s,
+                   control_law, points)
 
     def as_dict(self) -> dict:
         return {"payloads": [p.as_dict() for p in self.payloads], "max_error_mm": self.max_error_mm,

@@ -239,10 +239,7 @@ def run_program(path: Path, setting: Setting, io_path: Path | None = None, mode:
                                 lambda dyn: CONTROLLERS[controller](dyn, second_order_gains(12.0)))
         log = simulate_changes(changes, reference)
         payloads = tuple(PayloadChange(c.t_s, n, c.plant.payload.mass) for c, (_, n) in zip(changes[1:], vc.payloads))
-        summary = {}  # the closed loop's figures, as simulation/metrics.py names them
-        summary.update({k: v for k, v in metrics(log).items() if k not in ("settle_time_s", "overshoot_mm")})
-        tracking = Tracking(payloads=payloads, control_law=controller, points=_point_errors(trace, log, reference.dt),
-                            **summary)
+        tracking = Tracking.of(metrics(log), payloads, controller, _point_errors(trace, log, reference.dt))
     stopped_at = _stop_state(vc) if vc.stopped_at is not None else None
     summary = RunSummary(program.name, setting.description, tuple(vc.notes), vc.time, mode,
                          float(sum(traj.duration for _, traj in vc.motions)),

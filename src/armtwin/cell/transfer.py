@@ -25,7 +25,7 @@ from armtwin.model.loader import load_robot
 from armtwin.model.robot import RobotModel
 from armtwin.trajectory import Trajectory, concatenate, quintic, times
 from armtwin.trajectory.cartesian import LinearSpeed
-from armtwin.trajectory.feasibility import feasibility
+from armtwin.trajectory.feasibility import Feasibility, feasibility
 from armtwin.trajectory.program import Move, plan_program
 from armtwin.trajectory.topp import MotionBounds, time_optimal
 from armtwin.trajectory.transfer import line_deviation, transfer_waypoints
@@ -55,7 +55,7 @@ class TransferSummary:
     p99_payload_jerk_m_s3: float
     positions: tuple[str, ...]
     clearance: TransferClearance
-    report: dict
+    report: Feasibility
 
     def as_dict(self) -> dict:
         return {"duration_s": self.duration_s, "baseline_tp_s": self.baseline_tp_s,
@@ -68,7 +68,7 @@ class TransferSummary:
                 "approach_line_deviation_mm": self.approach_line_deviation_m * 1000.0,
                 "payload_jerk_limit": self.payload_jerk_limit_m_s3, "peak_payload_jerk": self.peak_payload_jerk_m_s3,
                 "p99_payload_jerk": self.p99_payload_jerk_m_s3, "positions": list(self.positions),
-                **self.clearance.as_dict(), "report": self.report}
+                **self.clearance.as_dict(), "report": self.report.as_dict()}
 
 
 @dataclass(frozen=True)
@@ -123,7 +123,7 @@ def plan_hot_transfer(cell: Cell, payload_accel_limit: float | None = None, char
     t = times(interval, rate_hz)
     thesis = concatenate([Trajectory(t, *quintic(a, b, interval, t)) for a, b in zip(joints[:-1], joints[1:])])
 
-    reports = {name: feasibility(dyn, traj, limit) for name, traj in (("optimal", optimal), ("tp", tp), ("thesis", thesis))}
+    judged, judged_tp, judged_thesis = (feasibility(dyn, traj, limit) for traj in (optimal, tp, thesis))
     deviation = 0.0
     if approach is not None:
         near_place = optimal.J[-int(0.5 * len(optimal.J)):]
@@ -132,10 +132,10 @@ def plan_hot_transfer(cell: Cell, payload_accel_limit: float | None = None, char
         deviation = line_deviation(robot, tool, near_place[keep], approach, place)
     peak_jerk, p99_jerk = _jerk(dyn, optimal)
     summary = TransferSummary(
-        optimal.duration, tp.duration, thesis.duration, reports["optimal"]["peak_payload_accel"], limit,
-        reports["optimal"]["feasible"], mass, reports["tp"]["peak_payload_accel"],
-        reports["thesis"]["peak_payload_accel"], reports["tp"]["feasible"], reports["thesis"]["feasible"], deviation,
-        payload_jerk, peak_jerk, p99_jerk, tuple(spec.names), free.summary(world.clearance), reports["optimal"])
+        optimal.duration, tp.duration, thesis.duration, judged.peak_payload_accel_m_s2, limit, judged.feasible, mass,
+        judged_tp.peak_payload_accel_m_s2, judged_thesis.peak_payload_accel_m_s2, judged_tp.feasible,
+        judged_thesis.feasible, deviation, payload_jerk, peak_jerk, p99_jerk, tuple(spec.names),
+        free.summary(world.clearance), judged)
     return TransferPlan(optimal, tp, thesis, summary, dyn)
 
 
