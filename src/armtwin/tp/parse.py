@@ -52,10 +52,10 @@ _POS_RECORD = re.compile(r"P\[[^\]]*\]\s*\{[^}]*(?:\}(?!\s*;)[^}]*)*\}\s*;")
 #: Words only a non-English pendant prints (German listings: tp-format.md §3).
 _FOREIGN = re.compile(r"\b(WENN|WARTE|AUFRUF|BENUTZER_NUM|WKZ_NUM|TRAGLST|ZEIT VOR|WEG VOR|KOMMENTAR|ZEILEN|"
                       r"SCHUTZ|KONFIG|SPRUNG|MARKE)\b|\[&\]|=\(?(AN|AUS)\)?\s*;")
-#: Substrings one of which every match of _FOREIGN contains (checked first: cheaper than the expression over a
-#: whole file; each is one scan of the file, so the forms that share one are looked for by it).
-_FOREIGN_HINTS = ("WENN", "WARTE", "AUFRUF", "BENUTZER_NUM", "WKZ_NUM", "TRAGLST", " VOR", "KOMMENTAR", "ZEILEN",
-                  "SCHUTZ", "KONFIG", "SPRUNG", "MARKE", "[&]", "=A", "=(A")
+#: Where a match of _FOREIGN may start: each of its matches starts with a match of this alternation of
+#: literals, which the regular expression engine scans for quickly (it tries only where a first letter fits).
+_FOREIGN_START = re.compile(r"WENN|WARTE|AUFRUF|BENUTZER_NUM|WKZ_NUM|TRAGLST|ZEIT VOR|WEG VOR|KOMMENTAR|ZEILEN|"
+                            r"SCHUTZ|KONFIG|SPRUNG|MARKE|\[&\]|=\(?A[NU]")
 #: CALL/RUN with arguments the grammar does not type (vendor macros: CALL VW_USER(Basic1, ,EIN/AUS=ON)).
 _RAW_CALL = re.compile(r"^(CALL|RUN)\s+(-?[A-Za-z_][A-Za-z0-9_]*)\s*\((.*)\)$")
 #: What the pendant leaves in a line whose operands were never filled in (JMP LBL[...], UTOOL_NUM=Constant).
@@ -269,7 +269,7 @@ def _parse_text(text: str, source: str) -> Program:
                          lines[0][:80] if lines else "")
     if "/MN" not in starts:
         raise ParseError(source, starts["/PROG"] + 1, 1, "no /MN section")
-    foreign = _FOREIGN.search("\n".join(lines[starts["/PROG"]:])) if any(h in text for h in _FOREIGN_HINTS) else None
+    foreign = _foreign_word(text_lf, sum(len(line) + 1 for line in lines[:starts["/PROG"]]))
     if foreign:
         row = text[:text.find(foreign.group(0))].count("\n") + 1
         raise ParseError(source, row, 1, f"unsupported listing language: '{foreign.group(0).strip()}' is a German pendant "
@@ -286,6 +286,17 @@ def _parse_text(text: str, source: str) -> Program:
     return Program(name, subtype, attributes, appl, instructions, positions, has_pos="/POS" in span,
                    source=source, crlf=crlf, header=lines[starts["/PROG"]],
                    unnumbered=_unnumbered(lines, *span["/MN"], instructions))
+
+
+def _foreign_word(text: str, start: int) -> re.Match | None:
+    """The first match of _FOREIGN in `text` from `start`: tried only where _FOREIGN_START matches."""
+    hint = _FOREIGN_START.search(text, start)
+    while hint is not None:
+        found = _FOREIGN.match(text, hint.start())
+        if found is not None:
+            return found
+        hint = _FOREIGN_START.search(text, hint.start() + 1)
+    return None
 
 
 def _attributes(lines, start, stop, source) -> tuple[Attribute, ...]:
