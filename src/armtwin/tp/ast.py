@@ -95,7 +95,8 @@ class AxisValue:
 def read_axis_value(name: str, value: float | None, unit: str, text: str) -> AxisValue:
     """AxisValue(name, value, unit, text) with its fields set at once, as read_instruction_from (one per /POS value)."""
     v = _new(AxisValue)
-    v.__dict__.update(name=name, value=value, unit=unit, text=text)
+    d = v.__dict__  # the instance's own, empty: filled item by item, without a dict of keywords between
+    d["name"], d["value"], d["unit"], d["text"] = name, value, unit, text
     return v
 
 
@@ -138,14 +139,16 @@ def read_position_group(group: int, uf: int | None, ut: int | None, config: str 
                         values: tuple[AxisValue, ...]) -> PositionGroup:
     """PositionGroup(group, uf, ut, config, values) with its fields set at once, as read_axis_value."""
     g = _new(PositionGroup)
-    g.__dict__.update(group=group, uf=uf, ut=ut, config=config, values=values)
+    d = g.__dict__
+    d["group"], d["uf"], d["ut"], d["config"], d["values"] = group, uf, ut, config, values
     return g
 
 
 def read_position_record(index: int, comment: str, groups: tuple[PositionGroup, ...], line: int) -> PositionRecord:
     """PositionRecord(index, comment, groups, line) with its fields set at once, as read_axis_value."""
     r = _new(PositionRecord)
-    r.__dict__.update(index=index, comment=comment, groups=groups, line=line)
+    d = r.__dict__
+    d["index"], d["comment"], d["groups"], d["line"] = index, comment, groups, line
     return r
 
 
