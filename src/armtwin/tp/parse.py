@@ -133,20 +133,27 @@ def _filled(shape: str, text: str):
     return _fill(_shape_tree(shape), _INSTRUCTION_VARYING.findall(text))
 
 
+@lru_cache(maxsize=8192)
+def _shape_kind(shape: str) -> str:
+    """The grammar rule of an instruction shape: the fast path's (tp/fastpath.py), else lark's (which raises
+    UnexpectedInput for a shape that is no statement); cached, as many lines share a shape."""
+    kind = kind_of(shape)
+    if kind is not None:  # a common shape: the grammar's parse waits until the tree is asked for
+        return kind
+    layout = _shape_tree(shape)
+    return str(layout.data) if isinstance(layout, Tree) else "empty"
+
+
 def _statement(content: str):
     """(kind, canonical text, tree builder) of one instruction; the tree is filled in when first used."""
     text = canonical_text(content) if ("  " in content or "\t" in content) else content
     shape = shape_of(text)
-    kind = kind_of(shape)
-    if kind is not None:  # a common shape: the grammar's parse waits until the tree is asked for
-        return kind, text, partial(_filled, shape, text)
     try:
-        layout = _shape_tree(shape)
+        kind = _shape_kind(shape)
     except UnexpectedInput:
         grammar().parse(text, start="statement")  # raises with the real text's column
         raise
-    kind = layout.data if isinstance(layout, Tree) else "empty"
-    return str(kind), text, partial(_filled, shape, text)
+    return kind, text, partial(_filled, shape, text)
 
 
 @lru_cache(maxsize=65536)
@@ -211,7 +218,7 @@ def _single_line(body: str) -> tuple[dict, int, bool]:
 def clear_caches() -> None:
     """Forget every line, shape and /POS layout read so far (the grammar itself stays built): the next parse
     is a cold one, as benchmarks/tp.py measures it."""
-    for cache in (_shape_tree, _classify, _single_line, _layout, _template):
+    for cache in (_shape_tree, _shape_kind, _classify, _single_line, _layout, _template):
         cache.cache_clear()
 
 
