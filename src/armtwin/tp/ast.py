@@ -35,7 +35,7 @@ class Instruction:
     line: int = field(default=0, compare=False)
     col: int = field(default=1, compare=False)
     number: int | None = field(default=None, compare=False)
-    build: Callable[[], Any] | None = field(default=None, compare=False, repr=False)
+    build: Callable[[str], Any] | None = field(default=None, compare=False, repr=False)  # text -> tree
     continuation_at: int | None = None  # where a C move's second point starts in `text`
     logic: tuple[PointLogicLine, ...] = ()
     trailing: str = ""  # text after the ';' (tolerated, warned about)
@@ -46,7 +46,7 @@ class Instruction:
     @cached_property
     def tree(self):
         """The lark tree of the statement (built when first asked for; None for comments and blanks)."""
-        return self.build() if self.build is not None else None
+        return self.build(self.text) if self.build is not None else None
 
     @cached_property
     def op(self):
@@ -71,8 +71,8 @@ _set = object.__setattr__
 
 
 def read_instruction_from(fields: dict, line: int, col: int, number: int | None) -> Instruction:
-    """The Instruction of `fields` (every field but line, col and number: what the parser keeps of a line it
-    has read before) at `line`, `col`, `number`: the fields set at once as the instance's __dict__ (the frozen
+    """The Instruction of `fields` (its fields, what the parser keeps of a line it has read before; line, col
+    and number, if there, replaced) at `line`, `col`, `number`: the fields set at once as the instance's __dict__ (the frozen
     dataclass's __init__ sets them one object.__setattr__ at a time, at several times the cost); equal to the
     Instruction of the same fields (tests/test_tp_parse_speed.py)."""
     ins = _new(Instruction)

@@ -134,14 +134,15 @@ def _filled(shape: str, text: str):
 
 
 @lru_cache(maxsize=8192)
-def _shape_kind(shape: str) -> str:
-    """The grammar rule of an instruction shape: the fast path's (tp/fastpath.py), else lark's (which raises
-    UnexpectedInput for a shape that is no statement); cached, as many lines share a shape."""
+def _shape_kind(shape: str) -> tuple[str, partial]:
+    """(grammar rule, tree builder of a text of this shape) of an instruction shape: the fast path's rule
+    (tp/fastpath.py), else lark's (which raises UnexpectedInput for a shape that is no statement); cached, as
+    many lines share a shape, and so do their builders (one object a shape, not one a line)."""
     kind = kind_of(shape)
-    if kind is not None:  # a common shape: the grammar's parse waits until the tree is asked for
-        return kind
-    layout = _shape_tree(shape)
-    return str(layout.data) if isinstance(layout, Tree) else "empty"
+    if kind is None:
+        layout = _shape_tree(shape)
+        kind = str(layout.data) if isinstance(layout, Tree) else "empty"
+    return kind, partial(_filled, shape)
 
 
 def _statement(content: str):
@@ -149,11 +150,11 @@ def _statement(content: str):
     text = canonical_text(content) if ("  " in content or "\t" in content) else content
     shape = shape_of(text)
     try:
-        kind = _shape_kind(shape)
+        kind, build = _shape_kind(shape)
     except UnexpectedInput:
         grammar().parse(text, start="statement")  # raises with the real text's column
         raise
-    return kind, text, partial(_filled, shape, text)
+    return kind, text, build
 
 
 @lru_cache(maxsize=65536)
@@ -203,16 +204,22 @@ def _fields(content: str, source: str, line: int, col: int) -> tuple:
 
 
 @lru_cache(maxsize=65536)
-def _single_line(body: str) -> tuple[dict, int, bool]:
-    """(the fields of its Instruction but line, col and number; offset of the text in `body`; whether a
-    point-logic block follows) of a one-line instruction `body` (what follows the line number's ':'), cached
-    by the line: programs repeat their lines (blank lines, WAIT, DO[n]=ON, moves to the same point)."""
+def _single_line(body: str) -> dict:
+    """The fields of the Instruction of a one-line instruction `body` (what follows the line number's ':'),
+    `col` the offset of its text in `body`, `line` and `number` to be set; cached by the line: programs repeat
+    their lines (blank lines, WAIT, DO[n]=ON, moves to the same point). One dict a line, nothing around it:
+    the fewer objects a parse leaves, the less the cyclic garbage collector walks afterwards."""
     content, trailing = _body(body)
     kind, text, offset, build, at = _fields(content, "", 0, 0)
     close = content[len(content.rstrip()):] if content.strip() else None
-    fields = dict(kind=kind, text=text, build=build, continuation_at=at, logic=(), trailing=trailing, typed=None,
-                  close=close, continued=None)
-    return fields, offset, kind.startswith("motion") and ("P-SPS" in text or "POINT_LOGIC" in text)
+    return {"kind": kind, "text": text, "line": 0, "col": offset, "number": None, "build": build,
+            "continuation_at": at, "logic": (), "trailing": trailing, "typed": None, "close": close,
+            "continued": None}
+
+
+def _opens_logic(kind: str, text: str) -> bool:
+    """Whether a point-logic block follows the instruction (a TB/DB … P-SPS or POINT_LOGIC motion)."""
+    return kind.startswith("motion") and ("P-SPS" in text or "POINT_LOGIC" in text)
 
 
 def clear_caches() -> None:
@@ -367,13 +374,13 @@ def _main(lines, start, stop, source) -> tuple[Instruction, ...]:
             logic = None
         if pending is None and ";" in body:  # the instruction is this one line: read as every equal line is read
             try:
-                fields, lead, opens_logic = _single_line(body)
+                fields = _single_line(body)
             except ParseError:
                 _fields(_body(body)[0], source, i + 1, len(indent) + len(number) + 2)  # raises it again, located
                 raise
-            out.append(read_instruction_from(fields, i + 1, len(indent) + len(number) + 2 + lead,
+            out.append(read_instruction_from(fields, i + 1, len(indent) + len(number) + 2 + fields["col"],
                                              int(number) if number else None))
-            if opens_logic:
+            if _opens_logic(fields["kind"], fields["text"]):
                 logic = []
             continue
         if pending is not None and not number:
@@ -400,7 +407,7 @@ def _main(lines, start, stop, source) -> tuple[Instruction, ...]:
                                close=last[len(last.rstrip()):] if last.strip() else None,
                                continued=continued if at is not None else None))
         pending = None
-        if kind.startswith("motion") and ("P-SPS" in text or "POINT_LOGIC" in text):
+        if _opens_logic(kind, text):
             logic = []
     if pending is not None:
         raise ParseError(source, pending[2], pending[3], "instruction not closed with ';'", pending[1].strip())
