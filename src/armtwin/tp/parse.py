@@ -356,6 +356,7 @@ def _main(lines, start, stop, source) -> tuple[Instruction, ...]:
     pending = None  # (number, text, line, col) of an instruction still waiting for its ';'
     split = continued = None  # where the instruction's text continues on the next line, in its canonical text
     logic: list[PointLogicLine] | None = None
+    append = out.append
     for i, (indent, number, colon, body, other) in enumerate(_MN_LINE.findall("\n".join(lines[start:stop])), start):
         if not colon:  # no 'N:' prefix: white space, the end of a point-logic block, or a wrong line
             stripped = other.strip()
@@ -378,10 +379,10 @@ def _main(lines, start, stop, source) -> tuple[Instruction, ...]:
             except ParseError:
                 _fields(_body(body)[0], source, i + 1, len(indent) + len(number) + 2)  # raises it again, located
                 raise
-            out.append(read_instruction_from(fields, i + 1, len(indent) + len(number) + 2 + fields["col"],
-                                             int(number) if number else None))
-            if _opens_logic(fields["kind"], fields["text"]):
-                logic = []
+            append(read_instruction_from(fields, i + 1, len(indent) + len(number) + 2 + fields["col"],
+                                         int(number) if number else None))
+            if ("P-SPS" in body or "POINT_LOGIC" in body) and _opens_logic(fields["kind"], fields["text"]):
+                logic = []  # (the line holds the words its text does, and more: looked for in it first)
             continue
         if pending is not None and not number:
             number0, text0, line0, col0 = pending
