@@ -157,10 +157,9 @@ def _statement(content: str):
     return kind, text, build
 
 
-@lru_cache(maxsize=65536)
 def _classify(stripped: str) -> tuple[str, str, object, int | None]:
-    """(kind, canonical text, tree builder, continuation column) of a statement's stripped text, cached: a
-    program repeats its lines (WAIT, DO[n]=ON, L P[n] ... moves), and equal texts parse alike."""
+    """(kind, canonical text, tree builder, continuation column) of a statement's stripped text (not cached:
+    _single_line caches the lines, and distinct lines seldom share their stripped text)."""
     try:
         kind, text, build = _statement(stripped)
     except UnexpectedInput:
@@ -225,7 +224,7 @@ def _opens_logic(kind: str, text: str) -> bool:
 def clear_caches() -> None:
     """Forget every line, shape and /POS layout read so far (the grammar itself stays built): the next parse
     is a cold one, as benchmarks/tp.py measures it."""
-    for cache in (_shape_tree, _shape_kind, _classify, _single_line, _layout, _template):
+    for cache in (_shape_tree, _shape_kind, _single_line, _layout, _template):
         cache.cache_clear()
 
 
