@@ -108,11 +108,11 @@ def test_instructions_and_values_made_by_the_parser_equal_the_dataclasses():
     assert value == AxisValue("X", 1.5, "mm", "1.500") and set(vars(value)) == {f.name for f in fields(AxisValue)}
     group = read_position_group(1, 2, None, "N U T, 0, 0, 0", (value,))
     assert group == PositionGroup(1, 2, None, "N U T, 0, 0, 0", (value,))
-    assert set(vars(group)) == {f.name for f in fields(PositionGroup)}
+    assert [getattr(group, f.name) for f in fields(PositionGroup)] == [1, 2, None, "N U T, 0, 0, 0", (value,)]
     record = read_position_record(4, "HOME", (group,), 12)
     assert record == PositionRecord(4, "HOME", (group,), 12) and record.line == 12
     assert record != read_position_record(4, "", (group,), 12)
-    assert set(vars(record)) == {f.name for f in fields(PositionRecord)}
+    assert [getattr(record, f.name) for f in fields(PositionRecord)] == [4, "HOME", (group,), 12]
 
 
 ATOMS = ["R[0]", "DI[0]", "PR[0,0]", "PR[R[0],0:]", "$A.$B", "$A[0]", "ON", "OFF", "LPOS", "0", "(-0)", "''",

@@ -100,7 +100,7 @@ def read_axis_value(name: str, value: float | None, unit: str, text: str) -> Axi
     return v
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class PositionGroup:
     """One motion group of a P[] record: UF, UT (None for 'F'), CONFIG (None in joint representation)."""
 
@@ -125,7 +125,7 @@ class PositionGroup:
         raise KeyError(name)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class PositionRecord:
     """P[index:comment]{ groups };"""
 
@@ -139,16 +139,21 @@ def read_position_group(group: int, uf: int | None, ut: int | None, config: str 
                         values: tuple[AxisValue, ...]) -> PositionGroup:
     """PositionGroup(group, uf, ut, config, values) with its fields set at once, as read_axis_value."""
     g = _new(PositionGroup)
-    d = g.__dict__
-    d["group"], d["uf"], d["ut"], d["config"], d["values"] = group, uf, ut, config, values
+    _set(g, "group", group)
+    _set(g, "uf", uf)
+    _set(g, "ut", ut)
+    _set(g, "config", config)
+    _set(g, "values", values)
     return g
 
 
 def read_position_record(index: int, comment: str, groups: tuple[PositionGroup, ...], line: int) -> PositionRecord:
     """PositionRecord(index, comment, groups, line) with its fields set at once, as read_axis_value."""
     r = _new(PositionRecord)
-    d = r.__dict__
-    d["index"], d["comment"], d["groups"], d["line"] = index, comment, groups, line
+    _set(r, "index", index)
+    _set(r, "comment", comment)
+    _set(r, "groups", groups)
+    _set(r, "line", line)
     return r
 
 
