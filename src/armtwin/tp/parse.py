@@ -145,23 +145,13 @@ def _shape_kind(shape: str) -> tuple[str, partial]:
     return kind, partial(_filled, shape)
 
 
-def _statement(content: str):
-    """(kind, canonical text, tree builder) of one instruction; the tree is filled in when first used."""
-    text = canonical_text(content) if ("  " in content or "\t" in content) else content
+def _classify(stripped: str) -> tuple[str, str, object, int | None]:
+    """(kind, canonical text, tree builder, continuation column) of a statement's stripped text; the tree is
+    filled in when first used."""
+    text = canonical_text(stripped) if ("  " in stripped or "\t" in stripped) else stripped
     shape = shape_of(text)
     try:
         kind, build = _shape_kind(shape)
-    except UnexpectedInput:
-        grammar().parse(text, start="statement")  # raises with the real text's column
-        raise
-    return kind, text, build
-
-
-def _classify(stripped: str) -> tuple[str, str, object, int | None]:
-    """(kind, canonical text, tree builder, continuation column) of a statement's stripped text (not cached:
-    _single_line caches the lines, and distinct lines seldom share their stripped text)."""
-    try:
-        kind, text, build = _statement(stripped)
     except UnexpectedInput:
         if _PLACEHOLDER.search(stripped):
             return UNFINISHED, canonical_text(stripped), None, None
@@ -169,6 +159,7 @@ def _classify(stripped: str) -> tuple[str, str, object, int | None]:
         if raw:
             return ("call" if raw.group(1) == "CALL" else "run", f"{raw.group(1)} {raw.group(2)}({raw.group(3)})",
                     None, None)
+        grammar().parse(text, start="statement")  # raises with the real text's column
         raise
     at = None
     if kind == "motion_via":
