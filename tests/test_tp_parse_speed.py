@@ -105,7 +105,8 @@ def test_instructions_and_values_made_by_the_parser_equal_the_dataclasses():
     other = read_instruction_from(prototype, 7, 1, None)
     assert other == made and other.line == 7 and made.line == 3  # each instruction has its own fields
     value = read_axis_value("X", 1.5, "mm", "1.500")
-    assert value == AxisValue("X", 1.5, "mm", "1.500") and set(vars(value)) == {f.name for f in fields(AxisValue)}
+    assert value == AxisValue("X", 1.5, "mm", "1.500")
+    assert [getattr(value, f.name) for f in fields(AxisValue)] == ["X", 1.5, "mm", "1.500"]
     group = read_position_group(1, 2, None, "N U T, 0, 0, 0", (value,))
     assert group == PositionGroup(1, 2, None, "N U T, 0, 0, 0", (value,))
     assert [getattr(group, f.name) for f in fields(PositionGroup)] == [1, 2, None, "N U T, 0, 0, 0", (value,)]

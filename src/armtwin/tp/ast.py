@@ -82,7 +82,7 @@ def read_instruction_from(fields: dict, line: int, col: int, number: int | None)
     return ins
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class AxisValue:
     """X = 1.0 mm: a component name, its value (None when uninitialised, '****'), its unit."""
 
@@ -93,10 +93,13 @@ class AxisValue:
 
 
 def read_axis_value(name: str, value: float | None, unit: str, text: str) -> AxisValue:
-    """AxisValue(name, value, unit, text) with its fields set at once, as read_instruction_from (one per /POS value)."""
+    """AxisValue(name, value, unit, text), its slots set directly (the frozen dataclass's __init__ sets the same
+    through a call more; one per /POS value). Slots, no instance dict: fewer objects for the collector."""
     v = _new(AxisValue)
-    d = v.__dict__  # the instance's own, empty: filled item by item, without a dict of keywords between
-    d["name"], d["value"], d["unit"], d["text"] = name, value, unit, text
+    _set(v, "name", name)
+    _set(v, "value", value)
+    _set(v, "unit", unit)
+    _set(v, "text", text)
     return v
 
 
@@ -137,7 +140,7 @@ class PositionRecord:
 
 def read_position_group(group: int, uf: int | None, ut: int | None, config: str | None,
                         values: tuple[AxisValue, ...]) -> PositionGroup:
-    """PositionGroup(group, uf, ut, config, values) with its fields set at once, as read_axis_value."""
+    """PositionGroup(group, uf, ut, config, values), its slots set directly, as read_axis_value."""
     g = _new(PositionGroup)
     _set(g, "group", group)
     _set(g, "uf", uf)
@@ -148,7 +151,7 @@ def read_position_group(group: int, uf: int | None, ut: int | None, config: str 
 
 
 def read_position_record(index: int, comment: str, groups: tuple[PositionGroup, ...], line: int) -> PositionRecord:
-    """PositionRecord(index, comment, groups, line) with its fields set at once, as read_axis_value."""
+    """PositionRecord(index, comment, groups, line), its slots set directly, as read_axis_value."""
     r = _new(PositionRecord)
     _set(r, "index", index)
     _set(r, "comment", comment)
