@@ -72,9 +72,9 @@ _set = object.__setattr__
 
 def read_instruction_from(fields: dict, line: int, col: int, number: int | None) -> Instruction:
     """The Instruction of `fields` (its fields, what the parser keeps of a line it has read before; line, col
-    and number, if there, replaced) at `line`, `col`, `number`: the fields set at once as the instance's __dict__ (the frozen
-    dataclass's __init__ sets them one object.__setattr__ at a time, at several times the cost); equal to the
-    Instruction of the same fields (tests/test_tp_parse_speed.py)."""
+    and number, if there, replaced) at `line`, `col`, `number`: the fields set at once as the instance's
+    __dict__ (the frozen dataclass's __init__ sets them one object.__setattr__ at a time, at several times the
+    cost); equal to the Instruction of the same fields (tests/test_tp_parse_speed.py)."""
     ins = _new(Instruction)
     d = fields.copy()
     d["line"], d["col"], d["number"] = line, col, number
