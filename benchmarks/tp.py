@@ -6,7 +6,9 @@ recognised line's tree only when it is used), parses every other shape once with
 line once; every cache is cleared before each pass (parse.clear_caches, inside the timed pass). The baseline runs
 lark's LALR parser of the same grammar on every instruction and record of the same files in the same run.
 Target: at least 10 MB/s of parsing. Wall and CPU time are both reported (best of repeats): on a loaded machine
-the CPU time of this process and the ratio to lark alone are the numbers that do not depend on the load.
+the CPU time and the ratio to lark alone are the numbers that do not depend on the load. The CPU time of the
+process (`*_cpu_*`) counts any other thread of the process too; the CPU time of this thread
+(`*_thread_cpu_*`) is the parse's own cost on one core.
 
 Run: make bench, or python benchmarks/tp.py [--json] [--repeats N] [--corpus DIR].
 """
@@ -94,10 +96,15 @@ def main() -> int:
     lark_s = best_time(lambda: lark_alone(texts), max(1, args.repeats // 2))
     parse_cpu_s = best_cpu_time(cold_parse, args.repeats)
     lark_cpu_s = best_cpu_time(lambda: lark_alone(texts), max(1, args.repeats // 2))
+    parse_thread_s = best_cpu_time(cold_parse, args.repeats, clock=time.thread_time)
+    lark_thread_s = best_cpu_time(lambda: lark_alone(texts), max(1, args.repeats // 2), clock=time.thread_time)
     result = {"files": len(files), "bytes": size, "parse_mb_s": size / 1e6 / parse_s,
               "parse_and_check_mb_s": size / 1e6 / check_s, "lark_alone_mb_s": size / 1e6 / lark_s,
               "speedup_vs_lark_alone": lark_s / parse_s, "parse_cpu_mb_s": size / 1e6 / parse_cpu_s,
-              "lark_alone_cpu_mb_s": size / 1e6 / lark_cpu_s, "speedup_vs_lark_alone_cpu": lark_cpu_s / parse_cpu_s}
+              "lark_alone_cpu_mb_s": size / 1e6 / lark_cpu_s, "speedup_vs_lark_alone_cpu": lark_cpu_s / parse_cpu_s,
+              "parse_thread_cpu_mb_s": size / 1e6 / parse_thread_s,
+              "lark_alone_thread_cpu_mb_s": size / 1e6 / lark_thread_s,
+              "speedup_vs_lark_alone_thread_cpu": lark_thread_s / parse_thread_s}
     if args.json:
         print(json.dumps(result))
     else:
