@@ -35,7 +35,7 @@ class Instruction:
     line: int = field(default=0, compare=False)
     col: int = field(default=1, compare=False)
     number: int | None = field(default=None, compare=False)
-    build: Callable[[], Any] | None = field(default=None, compare=False, repr=False)
+    build: Callable[[str], Any] | None = field(default=None, compare=False, repr=False)  # text -> tree
     continuation_at: int | None = None  # where a C move's second point starts in `text`
     logic: tuple[PointLogicLine, ...] = ()
     trailing: str = ""  # text after the ';' (tolerated, warned about)
@@ -46,7 +46,7 @@ class Instruction:
     @cached_property
     def tree(self):
         """The lark tree of the statement (built when first asked for; None for comments and blanks)."""
-        return self.build() if self.build is not None else None
+        return self.build(self.text) if self.build is not None else None
 
     @cached_property
     def op(self):
@@ -71,10 +71,10 @@ _set = object.__setattr__
 
 
 def read_instruction_from(fields: dict, line: int, col: int, number: int | None) -> Instruction:
-    """The Instruction of `fields` (every field but line, col and number: what the parser keeps of a line it
-    has read before) at `line`, `col`, `number`: the fields set at once as the instance's __dict__ (the frozen
-    dataclass's __init__ sets them one object.__setattr__ at a time, at several times the cost); equal to the
-    Instruction of the same fields (tests/test_tp_parse_speed.py)."""
+    """The Instruction of `fields` (its fields, what the parser keeps of a line it has read before; line, col
+    and number, if there, replaced) at `line`, `col`, `number`: the fields set at once as the instance's
+    __dict__ (the frozen dataclass's __init__ sets them one object.__setattr__ at a time, at several times the
+    cost); equal to the Instruction of the same fields (tests/test_tp_parse_speed.py)."""
     ins = _new(Instruction)
     d = fields.copy()
     d["line"], d["col"], d["number"] = line, col, number
@@ -82,7 +82,7 @@ def read_instruction_from(fields: dict, line: int, col: int, number: int | None)
     return ins
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class AxisValue:
     """X = 1.0 mm: a component name, its value (None when uninitialised, '****'), its unit."""
 
@@ -93,13 +93,17 @@ class AxisValue:
 
 
 def read_axis_value(name: str, value: float | None, unit: str, text: str) -> AxisValue:
-    """AxisValue(name, value, unit, text) with its fields set at once, as read_instruction_from (one per /POS value)."""
+    """AxisValue(name, value, unit, text), its slots set directly (the frozen dataclass's __init__ sets the same
+    through a call more; one per /POS value). Slots, no instance dict: fewer objects for the collector."""
     v = _new(AxisValue)
-    v.__dict__.update(name=name, value=value, unit=unit, text=text)
+    _set(v, "name", name)
+    _set(v, "value", value)
+    _set(v, "unit", unit)
+    _set(v, "text", text)
     return v
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class PositionGroup:
     """One motion group of a P[] record: UF, UT (None for 'F'), CONFIG (None in joint representation)."""
 
@@ -124,7 +128,7 @@ class PositionGroup:
         raise KeyError(name)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class PositionRecord:
     """P[index:comment]{ groups };"""
 
@@ -136,16 +140,23 @@ class PositionRecord:
 
 def read_position_group(group: int, uf: int | None, ut: int | None, config: str | None,
                         values: tuple[AxisValue, ...]) -> PositionGroup:
-    """PositionGroup(group, uf, ut, config, values) with its fields set at once, as read_axis_value."""
+    """PositionGroup(group, uf, ut, config, values), its slots set directly, as read_axis_value."""
     g = _new(PositionGroup)
-    g.__dict__.update(group=group, uf=uf, ut=ut, config=config, values=values)
+    _set(g, "group", group)
+    _set(g, "uf", uf)
+    _set(g, "ut", ut)
+    _set(g, "config", config)
+    _set(g, "values", values)
     return g
 
 
 def read_position_record(index: int, comment: str, groups: tuple[PositionGroup, ...], line: int) -> PositionRecord:
-    """PositionRecord(index, comment, groups, line) with its fields set at once, as read_axis_value."""
+    """PositionRecord(index, comment, groups, line), its slots set directly, as read_axis_value."""
     r = _new(PositionRecord)
-    r.__dict__.update(index=index, comment=comment, groups=groups, line=line)
+    _set(r, "index", index)
+    _set(r, "comment", comment)
+    _set(r, "groups", groups)
+    _set(r, "line", line)
     return r
 
 

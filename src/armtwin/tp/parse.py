@@ -52,10 +52,10 @@ _POS_RECORD = re.compile(r"P\[[^\]]*\]\s*\{[^}]*(?:\}(?!\s*;)[^}]*)*\}\s*;")
 #: Words only a non-English pendant prints (German listings: tp-format.md §3).
 _FOREIGN = re.compile(r"\b(WENN|WARTE|AUFRUF|BENUTZER_NUM|WKZ_NUM|TRAGLST|ZEIT VOR|WEG VOR|KOMMENTAR|ZEILEN|"
                       r"SCHUTZ|KONFIG|SPRUNG|MARKE)\b|\[&\]|=\(?(AN|AUS)\)?\s*;")
-#: Substrings one of which every match of _FOREIGN contains (checked first: cheaper than the expression over a
-#: whole file; each is one scan of the file, so the forms that share one are looked for by it).
-_FOREIGN_HINTS = ("WENN", "WARTE", "AUFRUF", "BENUTZER_NUM", "WKZ_NUM", "TRAGLST", " VOR", "KOMMENTAR", "ZEILEN",
-                  "SCHUTZ", "KONFIG", "SPRUNG", "MARKE", "[&]", "=A", "=(A")
+#: Where a match of _FOREIGN may start: each of its matches starts with a match of this alternation of
+#: literals, which the regular expression engine scans for quickly (it tries only where a first letter fits).
+_FOREIGN_START = re.compile(r"WENN|WARTE|AUFRUF|BENUTZER_NUM|WKZ_NUM|TRAGLST|ZEIT VOR|WEG VOR|KOMMENTAR|ZEILEN|"
+                            r"SCHUTZ|KONFIG|SPRUNG|MARKE|\[&\]|=\(?A[NU]")
 #: CALL/RUN with arguments the grammar does not type (vendor macros: CALL VW_USER(Basic1, ,EIN/AUS=ON)).
 _RAW_CALL = re.compile(r"^(CALL|RUN)\s+(-?[A-Za-z_][A-Za-z0-9_]*)\s*\((.*)\)$")
 #: What the pendant leaves in a line whose operands were never filled in (JMP LBL[...], UTOOL_NUM=Constant).
@@ -133,28 +133,25 @@ def _filled(shape: str, text: str):
     return _fill(_shape_tree(shape), _INSTRUCTION_VARYING.findall(text))
 
 
-def _statement(content: str):
-    """(kind, canonical text, tree builder) of one instruction; the tree is filled in when first used."""
-    text = canonical_text(content) if ("  " in content or "\t" in content) else content
-    shape = shape_of(text)
+@lru_cache(maxsize=8192)
+def _shape_kind(shape: str) -> tuple[str, partial]:
+    """(grammar rule, tree builder of a text of this shape) of an instruction shape: the fast path's rule
+    (tp/fastpath.py), else lark's (which raises UnexpectedInput for a shape that is no statement); cached, as
+    many lines share a shape, and so do their builders (one object a shape, not one a line)."""
     kind = kind_of(shape)
-    if kind is not None:  # a common shape: the grammar's parse waits until the tree is asked for
-        return kind, text, partial(_filled, shape, text)
-    try:
+    if kind is None:
         layout = _shape_tree(shape)
-    except UnexpectedInput:
-        grammar().parse(text, start="statement")  # raises with the real text's column
-        raise
-    kind = layout.data if isinstance(layout, Tree) else "empty"
-    return str(kind), text, partial(_filled, shape, text)
+        kind = str(layout.data) if isinstance(layout, Tree) else "empty"
+    return kind, partial(_filled, shape)
 
 
-@lru_cache(maxsize=65536)
 def _classify(stripped: str) -> tuple[str, str, object, int | None]:
-    """(kind, canonical text, tree builder, continuation column) of a statement's stripped text, cached: a
-    program repeats its lines (WAIT, DO[n]=ON, L P[n] ... moves), and equal texts parse alike."""
+    """(kind, canonical text, tree builder, continuation column) of a statement's stripped text; the tree is
+    filled in when first used."""
+    text = canonical_text(stripped) if ("  " in stripped or "\t" in stripped) else stripped
+    shape = shape_of(text)
     try:
-        kind, text, build = _statement(stripped)
+        kind, build = _shape_kind(shape)
     except UnexpectedInput:
         if _PLACEHOLDER.search(stripped):
             return UNFINISHED, canonical_text(stripped), None, None
@@ -162,6 +159,7 @@ def _classify(stripped: str) -> tuple[str, str, object, int | None]:
         if raw:
             return ("call" if raw.group(1) == "CALL" else "run", f"{raw.group(1)} {raw.group(2)}({raw.group(3)})",
                     None, None)
+        grammar().parse(text, start="statement")  # raises with the real text's column
         raise
     at = None
     if kind == "motion_via":
@@ -196,22 +194,28 @@ def _fields(content: str, source: str, line: int, col: int) -> tuple:
 
 
 @lru_cache(maxsize=65536)
-def _single_line(body: str) -> tuple[dict, int, bool]:
-    """(the fields of its Instruction but line, col and number; offset of the text in `body`; whether a
-    point-logic block follows) of a one-line instruction `body` (what follows the line number's ':'), cached
-    by the line: programs repeat their lines (blank lines, WAIT, DO[n]=ON, moves to the same point)."""
+def _single_line(body: str) -> dict:
+    """The fields of the Instruction of a one-line instruction `body` (what follows the line number's ':'),
+    `col` the offset of its text in `body`, `line` and `number` to be set; cached by the line: programs repeat
+    their lines (blank lines, WAIT, DO[n]=ON, moves to the same point). One dict a line, nothing around it:
+    the fewer objects a parse leaves, the less the cyclic garbage collector walks afterwards."""
     content, trailing = _body(body)
     kind, text, offset, build, at = _fields(content, "", 0, 0)
     close = content[len(content.rstrip()):] if content.strip() else None
-    fields = dict(kind=kind, text=text, build=build, continuation_at=at, logic=(), trailing=trailing, typed=None,
-                  close=close, continued=None)
-    return fields, offset, kind.startswith("motion") and ("P-SPS" in text or "POINT_LOGIC" in text)
+    return {"kind": kind, "text": text, "line": 0, "col": offset, "number": None, "build": build,
+            "continuation_at": at, "logic": (), "trailing": trailing, "typed": None, "close": close,
+            "continued": None}
+
+
+def _opens_logic(kind: str, text: str) -> bool:
+    """Whether a point-logic block follows the instruction (a TB/DB … P-SPS or POINT_LOGIC motion)."""
+    return kind.startswith("motion") and ("P-SPS" in text or "POINT_LOGIC" in text)
 
 
 def clear_caches() -> None:
     """Forget every line, shape and /POS layout read so far (the grammar itself stays built): the next parse
     is a cold one, as benchmarks/tp.py measures it."""
-    for cache in (_shape_tree, _classify, _single_line, _layout, _template):
+    for cache in (_shape_tree, _shape_kind, _single_line, _layout, _template):
         cache.cache_clear()
 
 
@@ -269,7 +273,7 @@ def _parse_text(text: str, source: str) -> Program:
                          lines[0][:80] if lines else "")
     if "/MN" not in starts:
         raise ParseError(source, starts["/PROG"] + 1, 1, "no /MN section")
-    foreign = _FOREIGN.search("\n".join(lines[starts["/PROG"]:])) if any(h in text for h in _FOREIGN_HINTS) else None
+    foreign = _foreign_word(text_lf, sum(len(line) + 1 for line in lines[:starts["/PROG"]]))
     if foreign:
         row = text[:text.find(foreign.group(0))].count("\n") + 1
         raise ParseError(source, row, 1, f"unsupported listing language: '{foreign.group(0).strip()}' is a German pendant "
@@ -286,6 +290,17 @@ def _parse_text(text: str, source: str) -> Program:
     return Program(name, subtype, attributes, appl, instructions, positions, has_pos="/POS" in span,
                    source=source, crlf=crlf, header=lines[starts["/PROG"]],
                    unnumbered=_unnumbered(lines, *span["/MN"], instructions))
+
+
+def _foreign_word(text: str, start: int) -> re.Match | None:
+    """The first match of _FOREIGN in `text` from `start`: tried only where _FOREIGN_START matches."""
+    hint = _FOREIGN_START.search(text, start)
+    while hint is not None:
+        found = _FOREIGN.match(text, hint.start())
+        if found is not None:
+            return found
+        hint = _FOREIGN_START.search(text, hint.start() + 1)
+    return None
 
 
 def _attributes(lines, start, stop, source) -> tuple[Attribute, ...]:
@@ -331,6 +346,7 @@ def _main(lines, start, stop, source) -> tuple[Instruction, ...]:
     pending = None  # (number, text, line, col) of an instruction still waiting for its ';'
     split = continued = None  # where the instruction's text continues on the next line, in its canonical text
     logic: list[PointLogicLine] | None = None
+    append = out.append
     for i, (indent, number, colon, body, other) in enumerate(_MN_LINE.findall("\n".join(lines[start:stop])), start):
         if not colon:  # no 'N:' prefix: white space, the end of a point-logic block, or a wrong line
             stripped = other.strip()
@@ -349,14 +365,14 @@ def _main(lines, start, stop, source) -> tuple[Instruction, ...]:
             logic = None
         if pending is None and ";" in body:  # the instruction is this one line: read as every equal line is read
             try:
-                fields, lead, opens_logic = _single_line(body)
+                fields = _single_line(body)
             except ParseError:
                 _fields(_body(body)[0], source, i + 1, len(indent) + len(number) + 2)  # raises it again, located
                 raise
-            out.append(read_instruction_from(fields, i + 1, len(indent) + len(number) + 2 + lead,
-                                             int(number) if number else None))
-            if opens_logic:
-                logic = []
+            append(read_instruction_from(fields, i + 1, len(indent) + len(number) + 2 + fields["col"],
+                                         int(number) if number else None))
+            if ("P-SPS" in body or "POINT_LOGIC" in body) and _opens_logic(fields["kind"], fields["text"]):
+                logic = []  # (the line holds the words its text does, and more: looked for in it first)
             continue
         if pending is not None and not number:
             number0, text0, line0, col0 = pending
@@ -382,7 +398,7 @@ def _main(lines, start, stop, source) -> tuple[Instruction, ...]:
                                close=last[len(last.rstrip()):] if last.strip() else None,
                                continued=continued if at is not None else None))
         pending = None
-        if kind.startswith("motion") and ("P-SPS" in text or "POINT_LOGIC" in text):
+        if _opens_logic(kind, text):
             logic = []
     if pending is not None:
         raise ParseError(source, pending[2], pending[3], "instruction not closed with ';'", pending[1].strip())
