@@ -86,7 +86,8 @@ def test_a_checks_clearance_is_the_verdicts_pair_distance(tmp_path):
     checked = check_program(builtin_program_path(), setting, default_io_path())
     assert not checked.ok
     for verdict in checked.verdicts:
-        motion = next(m for m in checked.clearances if m.line == verdict.line and m.t_s == verdict.t_s)
+        motion = next(m.clearance for m in checked.clearances if m.line == verdict.line
+                      and m.clearance.t_s == verdict.t_s)
         assert verdict.pair == motion.pair
         assert verdict.distance_m == min(motion.min_clearance_m, motion.bound_m)
     first = min(checked.verdicts, key=lambda v: v.t_s)
@@ -135,7 +136,7 @@ def test_the_cell_metrics_hold_the_cycles_figures_in_their_units():
     cell, charge = result.cell, result.cycle.charge
     assert m.control_law is None and m.tracking is None and m.measured_peak_payload_accel_m_s2 is None
     assert m.cycle_time_s == result.cycle.cycle_time_s == pytest.approx(sum(a.end_s - a.start_s for a in m.critical_path))
-    closest = min(result.clearance.motions, key=lambda c: c.min_clearance_m)
+    closest = min((c.clearance for c in result.clearance.motions), key=lambda c: c.min_clearance_m)
     assert m.clearance.min_clearance_m == closest.min_clearance_m and m.clearance.min_clearance_pair == closest.pair
     assert m.clearance.cell_clearance_m == cell.geometry.clearance
     shown = next(v for v in m.verdicts if v.name == "minimum clearance along the cycle")
