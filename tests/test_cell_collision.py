@@ -284,6 +284,11 @@ def test_placement_refines_on_the_planned_cycle_and_names_what_fails(thesis):
     ranked = min((c for c in study.candidates if c.feasible and (c.x_m, c.y_m) != (0.0, 0.0)),
                  key=lambda c: (round(c.cycle_s, 6), -c.min_manipulability))
     assert (study.refined[1].x_m, study.refined[1].y_m) == (ranked.x_m, ranked.y_m)
+    d = study.as_dict()
+    assert d["cell"] == cell.name and d["candidates"] == 9 and d["positions"] == list(cell.positions)
+    assert d["cycle_gain_s"] == pytest.approx(study.current.planned_cycle_s - study.best.planned_cycle_s)
+    assert d["best"]["x_mm"] == pytest.approx(study.best.x_m * 1000.0) and len(d["map"]["x_mm"]) == 9
+    assert d["transfer_best_s"] == study.best.transfer_s
     far = evaluate(cell, world, -1.2, 0.0, 0.0, list(cell.positions))
     assert not far.feasible and far.why.startswith("out of reach")
     assert far.as_dict()["cycle_s"] is None  # no Infinity in the JSON

@@ -207,6 +207,22 @@ class PlacementStudy:
     candidates: tuple[Placement, ...]
     positions: tuple[str, ...]
     refined: tuple[Placement, ...] = ()
+    cell_name: str = ""
+
+    @property
+    def cycle_gain_s(self) -> float | None:
+        """How much shorter the planned cycle is at the best base than at the file's (None: the file's fails)."""
+        return self.current.planned_cycle_s - self.best.planned_cycle_s if self.current.feasible else None
+
+    def as_dict(self) -> dict:
+        """JSON of `cell place`: the placements (Placement.as_dict: mm, deg), the gain, and the map at yaw 0."""
+        x, y, frac, w = reach_map(self)
+        return {"cell": self.cell_name, "positions": list(self.positions), "candidates": len(self.candidates),
+                "current": self.current.as_dict(), "best": self.best.as_dict(),
+                "refined": [p.as_dict() for p in self.refined], "cycle_gain_s": self.cycle_gain_s,
+                "transfer_current_s": self.current.as_dict()["transfer_s"], "transfer_best_s": self.best.transfer_s,
+                "map": {"x_mm": (x * 1000).tolist(), "y_mm": (y * 1000).tolist(), "reachable_share": frac.tolist(),
+                        "min_manipulability": [None if np.isnan(v) else float(v) for v in w]}}
 
 
 def optimise_placement(cell: Cell, robot: RobotModel, area_m: float = 0.4, step_m: float = 0.1,
@@ -239,7 +255,7 @@ def optimise_placement(cell: Cell, robot: RobotModel, area_m: float = 0.4, step_
     current = next((r for r in refined if _same_base(r, current)), current)
     feasible = [r for r in refined if r.feasible]
     best = min(feasible, key=lambda c: (round(c.planned_cycle_s, 6), -c.min_manipulability)) if feasible else current
-    return PlacementStudy(current, best, candidates, tuple(names), refined)
+    return PlacementStudy(current, best, candidates, tuple(names), refined, cell.name)
 
 
 def _same_base(a: Placement, b: Placement) -> bool:

@@ -65,7 +65,7 @@ def cell_place(
     from armtwin.cell.planner import NoPath
 
     try:
-        summary = _placement(cell, area, step, yaw, yaw_step, refine, plot)
+        study, figure = _placement(cell, area, step, yaw, yaw_step, refine, plot)
     except (CellCollision, NoPath) as exc:
         err.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
         raise typer.Exit(EXIT_NO) from None
@@ -74,38 +74,41 @@ def cell_place(
                   highlight=False, soft_wrap=True)
         raise typer.Exit(EXIT_INPUT) from None
     if as_json:
-        print(json.dumps(summary))
+        print(json.dumps({**study.as_dict(), **({"figure": str(figure)} if figure is not None else {})}))
         return
-    table = Table(title=f"placement of the robot in {summary['cell']} ({summary['candidates']} candidates, "
-                        f"{len(summary['refined'])} planned)")
+    table = Table(title=f"placement of the robot in {study.cell_name} ({len(study.candidates)} candidates, "
+                        f"{len(study.refined)} planned)")
     for name in ("base", "X mm", "Y mm", "yaw deg", "planned cycle s", "hot transfer s", "stand-in s",
                  "min manipulability", "min clearance mm"):
         table.add_column(name, justify="right" if name != "base" else "left")
-    rows = [("thesis (the file's)", summary["current"]), ("best found", summary["best"])]
-    rows += [("planned", p) for p in summary["refined"] if p not in (summary["current"], summary["best"])]
+    rows = [("thesis (the file's)", study.current), ("best found", study.best)]
+    rows += [("planned", p) for p in study.refined if p not in (study.current, study.best)]
     for label, p in rows:
-        shown = [_shown(p[key], digits) for key, digits in (("planned_cycle_s", 3), ("transfer_s", 3), ("cycle_s", 3),
-                                                             ("min_manipulability", 3), ("planned_min_clearance_mm", 1))]
-        table.add_row(label, f"{p['x_mm']:.0f}", f"{p['y_mm']:.0f}", f"{p['yaw_deg']:.0f}", *shown)
+        clearance = None if p.planned_clearance_m is None else p.planned_clearance_m * 1000.0
+        shown = [_shown(value, digits) for value, digits in ((p.planned_cycle_s, 3), (p.transfer_s, 3),
+                                                              (p.cycle_s, 3), (p.min_manipulability, 3),
+                                                              (clearance, 1))]
+        table.add_row(label, f"{p.x_m * 1000:.0f}", f"{p.y_m * 1000:.0f}", f"{np.degrees(p.yaw_rad):.0f}", *shown)
     out.print(table)
-    for p in summary["refined"]:
-        if p["why"]:
-            out.print(f"at X {p['x_mm']:.0f} Y {p['y_mm']:.0f} mm, yaw {p['yaw_deg']:.0f}°: {p['why']}",
+    for p in study.refined:
+        if p.why:
+            out.print(f"at X {p.x_m * 1000:.0f} Y {p.y_m * 1000:.0f} mm, yaw {np.degrees(p.yaw_rad):.0f}°: {p.why}",
                       markup=False, highlight=False)
-    if summary["cycle_gain_s"] is not None:
-        out.print(f"the planned cycle (the hot transfer and the tour through {len(summary['positions'])} positions) "
-                  f"is {summary['cycle_gain_s']:.3f} s shorter at the best base", markup=False, highlight=False)
-    if plot is not None:
-        out.print(f"wrote {summary['figure']}")
+    if study.cycle_gain_s is not None:
+        out.print(f"the planned cycle (the hot transfer and the tour through {len(study.positions)} positions) "
+                  f"is {study.cycle_gain_s:.3f} s shorter at the best base", markup=False, highlight=False)
+    if figure is not None:
+        out.print(f"wrote {figure}")
 
 
 def _shown(value, digits: int) -> str:
-    return "-" if value is None else f"{value:.{digits}f}"
+    return "-" if value is None or not np.isfinite(value) else f"{value:.{digits}f}"
 
 
-def _placement(cell_name, area_mm, step_mm, yaw_deg, yaw_step_deg, refine, plot) -> dict:
+def _placement(cell_name, area_mm, step_mm, yaw_deg, yaw_step_deg, refine, plot):
+    """The placement study of `cell place` and the map's PNG (None without --plot)."""
     from armtwin.cell.collision import CellCollision
-    from armtwin.cell.placement import optimise_placement, reach_map
+    from armtwin.cell.placement import optimise_placement
     from armtwin.cell.programs import resolve
     from armtwin.conventions import mm_to_m
     from armtwin.errors import InputError
@@ -121,21 +124,11 @@ def _placement(cell_name, area_mm, step_mm, yaw_deg, yaw_step_deg, refine, plot)
     if not study.best.feasible:
         raise CellCollision(f"no feasible base in ±{area_mm:g} mm, ±{yaw_deg:g}°: at the file's, {study.current.why}",
                             ("", ""), study.current.min_clearance_m)
-    x, y, frac, w = reach_map(study)
-    summary = {"cell": setting.cell.name, "positions": list(study.positions), "candidates": len(study.candidates),
-               "current": study.current.as_dict(), "best": study.best.as_dict(),
-               "refined": [p.as_dict() for p in study.refined],
-               "cycle_gain_s": study.current.planned_cycle_s - study.best.planned_cycle_s if study.current.feasible
-               else None,
-               "transfer_current_s": study.current.as_dict()["transfer_s"],
-               "transfer_best_s": study.best.transfer_s,
-               "map": {"x_mm": (x * 1000).tolist(), "y_mm": (y * 1000).tolist(), "reachable_share": frac.tolist(),
-                       "min_manipulability": [None if np.isnan(v) else float(v) for v in w]}}
-    if plot is not None:
-        from armtwin.report.cell_figures import placement_figure
+    if plot is None:
+        return study, None
+    from armtwin.report.cell_figures import placement_figure
 
-        summary["figure"] = str(placement_figure(study, Path(plot) / "placement.png"))
-    return summary
+    return study, placement_figure(study, Path(plot) / "placement.png")
 
 
 @cell_app.command("list")

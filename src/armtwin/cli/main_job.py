@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import platform
 import sys
 from dataclasses import dataclass
@@ -199,10 +200,9 @@ def _placement_section(result, folder: Path) -> str:
     study = optimise_placement(result.cell, result.robot)
     rows = []
     for label, p in (("the cell file's (the thesis's)", study.current), ("the best found", study.best)):
-        d = p.as_dict()
-        rows.append([label, f"{d['x_mm']:.0f}", f"{d['y_mm']:.0f}", f"{d['yaw_deg']:.0f}", f"{d['planned_cycle_s']:.3f}",
-                     f"{d['transfer_s']:.3f}", f"{d['cycle_s']:.3f}", f"{d['min_manipulability']:.3f}",
-                     f"{d['planned_min_clearance_mm']:.1f}"])
+        rows.append([label, f"{p.x_m * 1000:.0f}", f"{p.y_m * 1000:.0f}", f"{math.degrees(p.yaw_rad):.0f}",
+                     f"{p.planned_cycle_s:.3f}", f"{p.transfer_s:.3f}", f"{p.cycle_s:.3f}",
+                     f"{p.min_manipulability:.3f}", f"{p.planned_clearance_m * 1000:.1f}"])
     return (figure(placement_figure(study, folder / "placement.png"), "reachability and manipulability of the cell's "
                    "positions over the floor")
             + table(["base", "X mm", "Y mm", "yaw deg", "planned cycle s", "hot transfer s", "stand-in s",
