@@ -48,20 +48,20 @@ def test_a_dynamic_run_summary_holds_the_log_in_its_units(tmp_path):
     run = run_program(path, resolve(), mode="dynamic", controller="computed-torque", geometry=False)
     s, log = run.summary, run.log
     assert s.cycle_time_s == pytest.approx(log.t[-1], abs=1e-9) == pytest.approx(s.lines[-1].end_s, abs=1e-9)
-    assert s.tracking.duration_s == pytest.approx(log.t[-1], abs=1e-12)
+    assert s.tracking.metrics.duration_s == pytest.approx(log.t[-1], abs=1e-12)
     error_mm = np.linalg.norm(log.position_error, axis=1) * 1000.0
-    assert s.tracking.max_error_mm == pytest.approx(error_mm.max(), rel=1e-12)
-    assert s.tracking.rms_error_mm == pytest.approx(np.sqrt(np.mean(error_mm ** 2)), rel=1e-12)
-    assert s.tracking.max_torque_ratio == pytest.approx((np.abs(log.tau) / log.tau_limit).max(), rel=1e-12)
-    assert max(s.tracking.torque_ratio_per_joint) == s.tracking.max_torque_ratio
+    assert s.tracking.metrics.max_error_mm == pytest.approx(error_mm.max(), rel=1e-12)
+    assert s.tracking.metrics.rms_error_mm == pytest.approx(np.sqrt(np.mean(error_mm ** 2)), rel=1e-12)
+    assert s.tracking.metrics.max_torque_ratio == pytest.approx((np.abs(log.tau) / log.tau_limit).max(), rel=1e-12)
+    assert max(s.tracking.metrics.torque_ratio_per_joint) == s.tracking.metrics.max_torque_ratio
     assert [p.point for p in s.tracking.points] == ["P[1]", "P[2]", "P[1]"]
-    assert all(0.0 <= p.error_mm <= s.tracking.max_error_mm for p in s.tracking.points)
+    assert all(0.0 <= p.error_mm <= s.tracking.metrics.max_error_mm for p in s.tracking.points)
     moving = sum(traj.duration for _, traj in run.motions)
     assert s.motion_time_s == pytest.approx(moving) and s.motion_time_s < s.cycle_time_s - 0.2
     assert s.verdicts is None and s.stopped_by_cell is None  # geometry=False: nothing judged
     d = json.loads(json.dumps(s.as_dict()))
     assert d["cycle_time_s"] == s.cycle_time_s and d["controller"] == "computed-torque"
-    assert d["max_error_mm"] == s.tracking.max_error_mm and d["points"][1]["error_mm"] == s.tracking.points[1].error_mm
+    assert d["max_error_mm"] == s.tracking.metrics.max_error_mm and d["points"][1]["error_mm"] == s.tracking.points[1].error_mm
     assert "collisions" not in d and "stopped_by_cell" not in d and d["stopped_at"] is None
 
 

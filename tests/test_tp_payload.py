@@ -117,7 +117,7 @@ def test_pick_and_place_switches_the_dynamic_load_by_its_weight(bench):
                     - _held_weight_torque(robot, J, before[0], [0, 0, before[1]]))
         assert np.abs(expected[1:5]).max() > 500.0  # the part's weight is felt on the arm's joints
         assert log.tau[k] - log.tau[k - 1] == pytest.approx(expected, rel=0.02, abs=5.0)
-    assert run.summary.tracking.max_error_mm < 5.0
+    assert run.summary.tracking.metrics.max_error_mm < 5.0
 
 
 def test_an_undefined_schedule_stops_the_dynamic_run_at_its_line(bench):

@@ -131,37 +131,21 @@ class PointError:
 
 @dataclass(frozen=True)
 class Tracking:
-    """A dynamic run's closed loop (simulation/metrics.py over the log): the payload changes, the tracking error,
-    the peak torque over the limits, the TCP's peak acceleration, the simulated duration, the control law, and
-    the error at every motion line's end."""
+    """A dynamic run's closed loop: the payload changes, simulation/metrics.py's figures over its log (a path
+    has no settling), the control law, and the error at every motion line's end."""
 
     payloads: tuple[PayloadChange, ...]
-    max_error_mm: float
-    rms_error_mm: float
-    final_error_mm: float
-    max_torque_ratio: float
-    torque_ratio_per_joint: tuple[float, ...]
-    max_joint_error_deg: float
-    peak_tcp_accel_m_s2: float
-    duration_s: float
+    metrics: TrackingMetrics
     control_law: str
     points: tuple[PointError, ...]
 
-    @classmethod
-    def of(cls, m: TrackingMetrics, payloads: tuple[PayloadChange, ...], control_law: str,
-           points: tuple[PointError, ...]) -> Tracking:
-        """A run's tracking from simulation/metrics.py's figures over its log (a path has no settling)."""
-        return cls(payloads, m.max_error_mm, m.rms_error_mm, m.final_error_mm, m.max_torque_ratio,
-                   tuple(m.torque_ratio_per_joint), m.max_joint_error_deg, m.peak_tcp_accel_m_s2, m.duration_s,
-                   control_law, points)
-
     def as_dict(self) -> dict:
-        return {"payloads": [p.as_dict() for p in self.payloads], "max_error_mm": self.max_error_mm,
-                "rms_error_mm": self.rms_error_mm, "final_error_mm": self.final_error_mm,
-                "max_torque_ratio": self.max_torque_ratio,
-                "torque_ratio_per_joint": list(self.torque_ratio_per_joint),
-                "max_joint_error_deg": self.max_joint_error_deg, "peak_tcp_accel_m_s2": self.peak_tcp_accel_m_s2,
-                "duration_s": self.duration_s, "controller": self.control_law,
+        m = self.metrics
+        return {"payloads": [p.as_dict() for p in self.payloads], "max_error_mm": m.max_error_mm,
+                "rms_error_mm": m.rms_error_mm, "final_error_mm": m.final_error_mm,
+                "max_torque_ratio": m.max_torque_ratio, "torque_ratio_per_joint": list(m.torque_ratio_per_joint),
+                "max_joint_error_deg": m.max_joint_error_deg, "peak_tcp_accel_m_s2": m.peak_tcp_accel_m_s2,
+                "duration_s": m.duration_s, "controller": self.control_law,
                 "points": [p.as_dict() for p in self.points]}
 
 

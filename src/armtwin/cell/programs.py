@@ -239,7 +239,7 @@ def run_program(path: Path, setting: Setting, io_path: Path | None = None, mode:
                                 lambda dyn: CONTROLLERS[controller](dyn, second_order_gains(12.0)))
         log = simulate_changes(changes, reference)
         payloads = tuple(PayloadChange(c.t_s, n, c.plant.payload.mass) for c, (_, n) in zip(changes[1:], vc.payloads))
-        tracking = Tracking.of(metrics(log), payloads, controller, _point_errors(trace, log, reference.dt))
+        tracking = Tracking(payloads, metrics(log), controller, _point_errors(trace, log, reference.dt))
     stopped_at = _stop_state(vc) if vc.stopped_at is not None else None
     summary = RunSummary(program.name, setting.description, tuple(vc.notes), vc.time, mode,
                          float(sum(traj.duration for _, traj in vc.motions)),

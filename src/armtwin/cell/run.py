@@ -129,8 +129,9 @@ class CellMetrics:
              "measured_peak_payload_accel": self.measured_peak_payload_accel_m_s2,
              "payload_accel_limit": self.payload_accel_limit_m_s2}
         if self.tracking is not None:
-            m.update({"max_error_mm": self.tracking.max_error_mm, "rms_error_mm": self.tracking.rms_error_mm,
-                      "max_torque_ratio": self.tracking.max_torque_ratio})
+            tracked = self.tracking.metrics
+            m.update({"max_error_mm": tracked.max_error_mm, "rms_error_mm": tracked.rms_error_mm,
+                      "max_torque_ratio": tracked.max_torque_ratio})
         for part in (self.charge, self.line, self.clearance):
             if part is not None:
                 m.update(part.as_dict())
@@ -233,7 +234,7 @@ def run_cell(setting: Setting, program: Path | None = None, io_path: Path | None
     if cycle.run.log is not None:
         verdicts.append(Verdict("charge acceleration while held (closed loop)", measured, cell.charge_accel_limit,
                                 "m/s²", measured <= cell.charge_accel_limit * 1.001, f"{control_law} control at 1 kHz"))
-        ratio = cycle.run.summary.tracking.max_torque_ratio
+        ratio = cycle.run.summary.tracking.metrics.max_torque_ratio
         verdicts.append(Verdict("peak torque / motor limit", ratio, 1.0, "", ratio <= 1.0, "the whole cycle"))
     if cycle.charge is not None:
         c = cycle.charge

@@ -723,8 +723,8 @@ def tp_run(
                   markup=False)
         raise typer.Exit(EXIT_REFUSED)
     if summary.tracking is not None:
-        out.print(f"{controller}: max tracking error {summary.tracking.max_error_mm:.3f} mm, peak torque "
-                  f"{summary.tracking.max_torque_ratio:.2f} of the limits")
+        out.print(f"{controller}: max tracking error {summary.tracking.metrics.max_error_mm:.3f} mm, peak torque "
+                  f"{summary.tracking.metrics.max_torque_ratio:.2f} of the limits")
     stopped_by_cell(summary)
 
 

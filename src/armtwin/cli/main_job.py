@@ -300,8 +300,8 @@ def _tracking_section(result, folder: Path) -> str:
          "X/Y path (fig. 5.18)"),
     ]
     return (table(["measure", "value"], [["max / rms tracking error, mm",
-                                          f"{tracking.max_error_mm:.3f} / {tracking.rms_error_mm:.3f}"],
-                                         ["peak torque / motor limit", f"{tracking.max_torque_ratio:.2f}"]])
+                                          f"{tracking.metrics.max_error_mm:.3f} / {tracking.metrics.rms_error_mm:.3f}"],
+                                         ["peak torque / motor limit", f"{tracking.metrics.max_torque_ratio:.2f}"]])
             + "".join(figure(p, c) for p, c in figures)
             + table(["program", "file line", "point", "error mm"],
                     [[p.program, p.line, p.point, f"{p.error_mm:.3f}"] for p in tracking.points]))
