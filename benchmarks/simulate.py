@@ -239,8 +239,13 @@ def floor_workspace(dyn, reference, kp, kv):
     return q
 
 
+#: Rounds of the single-call timings, each timing armtwin's 1000 calls and then pinocchio's.
+PER_CALL_ROUNDS = 15
+
+
 def per_call(dyn, repeats: int) -> dict:
-    """µs per call of M, C, G, inverse and forward dynamics: armtwin (pendant joints) against raw pinocchio."""
+    """µs per call of M, C, G, inverse and forward dynamics: armtwin (pendant joints) against raw pinocchio, the
+    best of PER_CALL_ROUNDS interleaved rounds each."""
     rng = np.random.default_rng(0)
     n = 1000
     robot = dyn.robot
@@ -264,8 +269,11 @@ def per_call(dyn, repeats: int) -> dict:
     }
     out = {}
     for name, (ours, raw, batch) in cases.items():
-        ours_s, ours_cpu = (t / n for t in best_times(lambda: [ours(i) for i in range(n)], repeats))
-        raw_s, raw_cpu = (t / n for t in best_times(lambda: [raw(i) for i in range(n)], repeats))
+        ours_best, raw_best = (np.inf, np.inf), (np.inf, np.inf)
+        for _ in range(max(repeats, PER_CALL_ROUNDS)):  # interleaved: a slow spell of the machine hits both
+            ours_best = np.minimum(ours_best, best_times(lambda: [ours(i) for i in range(n)], 1))
+            raw_best = np.minimum(raw_best, best_times(lambda: [raw(i) for i in range(n)], 1))
+        (ours_s, ours_cpu), (raw_s, raw_cpu) = ours_best / n, raw_best / n
         batch_s = best_time(batch, repeats) / n
         out[f"{name}_overhead_cpu"] = ours_cpu / raw_cpu
         out[f"{name}_us_cpu"], out[f"{name}_pinocchio_us_cpu"] = ours_cpu * 1e6, raw_cpu * 1e6

@@ -20,6 +20,7 @@ import pinocchio as pin
 
 from armtwin.conventions import matrix_to_pendant, serial_rate_map
 from armtwin.dynamics import calls
+from armtwin.dynamics.calls import SCRATCH, aba_one, crba_one, gravity_one, rnea_one
 from armtwin.dynamics.model import DynamicsModel
 from armtwin.errors import InputError
 from armtwin.model.robot import Drives
@@ -30,6 +31,10 @@ D = serial_rate_map()
 _F64 = np.dtype(np.float64)
 _ND = np.ndarray
 _SIX = (6,)
+#: Bound once, as SCRATCH and the *_one entry points imported above are: a module attribute read costs about
+#: 2 % of a single call.
+_empty = np.empty
+_SIX_BY_SIX = (6, 6)
 
 
 def _checked(*arrays):
@@ -81,8 +86,8 @@ def rnea(dyn: DynamicsModel, data: pin.Data, J, J_dot, J_ddot) -> np.ndarray:
     """Rigid-body inverse dynamics M·J̈ + C·J̇ + G, armature included (recursive Newton–Euler)."""
     if type(J) is type(J_dot) is type(J_ddot) is _ND and J.shape == J_dot.shape == J_ddot.shape == _SIX \
             and J.dtype is J_dot.dtype is J_ddot.dtype is _F64:  # _single
-        tau = np.empty(6)
-        if calls.rnea_one(dyn.flat, calls.SCRATCH, J, J_dot, J_ddot, 1.0, tau):
+        tau = _empty(_SIX)
+        if rnea_one(dyn.flat, SCRATCH, J, J_dot, J_ddot, 1.0, tau):
             return tau
         raise _not_finite(J=J, J_dot=J_dot, J_ddot=J_ddot)
     (Jb, Vb, Ab), single = _checked(J, J_dot, J_ddot)
@@ -95,8 +100,8 @@ def rnea(dyn: DynamicsModel, data: pin.Data, J, J_dot, J_ddot) -> np.ndarray:
 def crba(dyn: DynamicsModel, data: pin.Data, J) -> np.ndarray:
     """Joint-space inertia matrix M(J), symmetric positive definite (composite rigid body algorithm)."""
     if type(J) is _ND and J.shape == _SIX and J.dtype is _F64:  # _single(J)
-        M = np.empty((6, 6))
-        if calls.crba_one(dyn.flat, calls.SCRATCH, J, M):
+        M = _empty(_SIX_BY_SIX)
+        if crba_one(dyn.flat, SCRATCH, J, M):
             return M
         raise _not_finite(J=J)
     (Jb,), single = _checked(J)
@@ -119,8 +124,8 @@ def coriolis_matrix(dyn: DynamicsModel, data: pin.Data, J, J_dot) -> np.ndarray:
 def gravity(dyn: DynamicsModel, data: pin.Data, J) -> np.ndarray:
     """Gravity torques G(J) = ∂V/∂J: the torques that hold the arm still."""
     if type(J) is _ND and J.shape == _SIX and J.dtype is _F64:  # _single(J)
-        tau = np.empty(6)
-        if calls.gravity_one(dyn.flat, calls.SCRATCH, J, tau):
+        tau = _empty(_SIX)
+        if gravity_one(dyn.flat, SCRATCH, J, tau):
             return tau
         raise _not_finite(J=J)
     (Jb,), single = _checked(J)
@@ -175,8 +180,8 @@ def aba(dyn: DynamicsModel, data: pin.Data, J, J_dot, tau) -> np.ndarray:
     """Rigid-body forward dynamics J̈ = M⁻¹·(τ − C·J̇ − G) (articulated body algorithm); τ_q = D⁻ᵀ·τ_J."""
     if type(J) is type(J_dot) is type(tau) is _ND and J.shape == J_dot.shape == tau.shape == _SIX \
             and J.dtype is J_dot.dtype is tau.dtype is _F64:  # _single
-        acc = np.empty(6)
-        if calls.aba_one(dyn.flat, calls.SCRATCH, J, J_dot, tau, acc):
+        acc = _empty(_SIX)
+        if aba_one(dyn.flat, SCRATCH, J, J_dot, tau, acc):
             return acc
         raise _not_finite(J=J, J_dot=J_dot, tau=tau)
     (Jb, Vb, Tb), single = _checked(J, J_dot, tau)

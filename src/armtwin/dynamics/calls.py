@@ -109,28 +109,44 @@ def _gravity_pendant(flat, s, J, tau):
 
 
 @inline
+def congruence6(D, M, out):
+    """out = Dᵀ·M·D for a 6×6 D = I + N over the nonzero entries of N (the joint maps are the identity plus one
+    shift, conventions.py): X = M·D is M with X[:, k] += N[r, k]·M[:, r], then out = Dᵀ·X is X with
+    out[k, :] += N[r, k]·X[r, :]. M is overwritten (it holds X for the second step); returns the sum of out."""
+    for i in range(6):
+        for j in range(6):
+            out[i, j] = M[i, j]
+    for r in range(6):
+        for k in range(6):
+            w = D[r, k] - 1.0 if r == k else D[r, k]
+            if w != 0.0:
+                for i in range(6):
+                    out[i, k] += w * M[i, r]
+    for i in range(6):
+        for j in range(6):
+            M[i, j] = out[i, j]
+    for r in range(6):
+        for k in range(6):
+            w = D[r, k] - 1.0 if r == k else D[r, k]
+            if w != 0.0:
+                for j in range(6):
+                    out[k, j] += w * M[r, j]
+    total = 0.0
+    for i in range(6):
+        for j in range(6):
+            total += out[i, j]
+    return total
+
+
+@inline
 def _crba_pendant(flat, s, J, M_J):
-    """M_J = Dᵀ·M(D·J)·D into M_J (a congruence: symmetric as M is); whether it is finite."""
+    """M_J = Dᵀ·M(D·J)·D into M_J (congruence6); whether it is finite."""
     D, mass, armature = flat[_D:_D_INV].reshape((6, 6)), flat[_MASS:_COM], flat[_ARMATURE:_GRAVITY]
-    q, column, M = s[_Q:_V], s[_V:_A], s[_M:_Q].reshape((6, 6))
+    q, M = s[_Q:_V], s[_M:_Q].reshape((6, 6))
     matvec6(D, J, q)
     o, z, c, Iw = _kinematics_of(flat, s, q)
     _mass_matrix(mass, armature, z, o, c, Iw, M)
-    total = 0.0
-    for j in range(6):  # column j of Dᵀ·M·D is Dᵀ·(M·D[:, j]); it is symmetric, so rows r ≤ j suffice
-        for i in range(6):
-            acc = 0.0
-            for k in range(6):
-                acc += M[i, k] * D[k, j]
-            column[i] = acc
-        for r in range(j + 1):
-            acc = 0.0
-            for i in range(6):
-                acc += D[i, r] * column[i]
-            M_J[r, j] = acc
-            M_J[j, r] = acc
-            total += acc
-    return math.isfinite(total)
+    return math.isfinite(congruence6(D, M, M_J))
 
 
 @inline
