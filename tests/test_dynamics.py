@@ -272,6 +272,10 @@ def test_compiled_calls_match_pinocchio_single_and_batch(ic, rng):
     tau_heavy, _, G_heavy = expected(dyn)
     assert _rel(rnea(dyn, data, J[3], J_dot[3], J_ddot[3]), tau_heavy[3]) < 1e-12
     assert _rel(gravity(dyn, data, J), G_heavy) < 1e-12 and _rel(G_heavy, G) > 1e-3
+    # the model's constants are read-only; the calls' writeable array is the same memory, rebuilt with them
+    assert not dyn.flat.flags.writeable and np.shares_memory(dyn.flat, dyn.flat_for_calls)
+    with pytest.raises(ValueError, match="read-only"):
+        dyn.flat[0] = 1.0
 
 
 def test_a_non_finite_single_call_names_the_argument(ic):

@@ -5,7 +5,7 @@ about the pendant joints (N·m). pinocchio works on the serial joints q = D·J (
 since D is constant, q̇ = D·J̇, q̈ = D·J̈, and by virtual work τ_J = Dᵀ·τ_q, M_J = Dᵀ·M_q·D, C_J = Dᵀ·C_q·D.
 `rnea`, `crba`, `gravity` and `aba` run as one compiled call each (dynamics/calls.py: the conversions, the
 algorithm and the check of the result), single vectors and batches alike; they read the model's constants
-from DynamicsModel.flat, so `data` is not used by them (it stays in the signature, as pinocchio's).
+from DynamicsModel.flat_for_calls, so `data` is not used by them (it stays in the signature, as pinocchio's).
 
 Thesis eq. 4.40:  Q = M(J)·J̈ + C(J, J̇)·J̇ + F(J̇) + G(J) + Jᵀ·W   (`inverse_dynamics`)
 Thesis eq. 4.50:  J̈ = M⁻¹·(Q − C·J̇ − F − G − Jᵀ·W)              (`forward_dynamics`)
@@ -87,12 +87,12 @@ def rnea(dyn: DynamicsModel, data: pin.Data, J, J_dot, J_ddot) -> np.ndarray:
     if type(J) is type(J_dot) is type(J_ddot) is _ND and J.shape == J_dot.shape == J_ddot.shape == _SIX \
             and J.dtype is J_dot.dtype is J_ddot.dtype is _F64:  # _single
         tau = _empty(_SIX)
-        if rnea_one(dyn.flat, SCRATCH, J, J_dot, J_ddot, 1.0, tau):
+        if rnea_one(dyn.flat_for_calls, SCRATCH, J, J_dot, J_ddot, 1.0, tau):
             return tau
         raise _not_finite(J=J, J_dot=J_dot, J_ddot=J_ddot)
     (Jb, Vb, Ab), single = _checked(J, J_dot, J_ddot)
     out = np.empty_like(Jb)
-    if not calls.rnea_rows(dyn.flat, calls.SCRATCH, Jb, Vb, Ab, 1.0, out):
+    if not calls.rnea_rows(dyn.flat_for_calls, calls.SCRATCH, Jb, Vb, Ab, 1.0, out):
         raise _not_finite()
     return out[0] if single else out
 
@@ -101,12 +101,12 @@ def crba(dyn: DynamicsModel, data: pin.Data, J) -> np.ndarray:
     """Joint-space inertia matrix M(J), symmetric positive definite (composite rigid body algorithm)."""
     if type(J) is _ND and J.shape == _SIX and J.dtype is _F64:  # _single(J)
         M = _empty(_SIX_BY_SIX)
-        if crba_one(dyn.flat, SCRATCH, J, M):
+        if crba_one(dyn.flat_for_calls, SCRATCH, J, M):
             return M
         raise _not_finite(J=J)
     (Jb,), single = _checked(J)
     out = np.empty((len(Jb), 6, 6))
-    if not calls.crba_rows(dyn.flat, calls.SCRATCH, Jb, out):
+    if not calls.crba_rows(dyn.flat_for_calls, calls.SCRATCH, Jb, out):
         raise _not_finite()
     return out[0] if single else out
 
@@ -125,12 +125,12 @@ def gravity(dyn: DynamicsModel, data: pin.Data, J) -> np.ndarray:
     """Gravity torques G(J) = ∂V/∂J: the torques that hold the arm still."""
     if type(J) is _ND and J.shape == _SIX and J.dtype is _F64:  # _single(J)
         tau = _empty(_SIX)
-        if gravity_one(dyn.flat, SCRATCH, J, tau):
+        if gravity_one(dyn.flat_for_calls, SCRATCH, J, tau):
             return tau
         raise _not_finite(J=J)
     (Jb,), single = _checked(J)
     out = np.empty_like(Jb)
-    if not calls.gravity_rows(dyn.flat, calls.SCRATCH, Jb, out):
+    if not calls.gravity_rows(dyn.flat_for_calls, calls.SCRATCH, Jb, out):
         raise _not_finite()
     return out[0] if single else out
 
@@ -181,12 +181,12 @@ def aba(dyn: DynamicsModel, data: pin.Data, J, J_dot, tau) -> np.ndarray:
     if type(J) is type(J_dot) is type(tau) is _ND and J.shape == J_dot.shape == tau.shape == _SIX \
             and J.dtype is J_dot.dtype is tau.dtype is _F64:  # _single
         acc = _empty(_SIX)
-        if aba_one(dyn.flat, SCRATCH, J, J_dot, tau, acc):
+        if aba_one(dyn.flat_for_calls, SCRATCH, J, J_dot, tau, acc):
             return acc
         raise _not_finite(J=J, J_dot=J_dot, tau=tau)
     (Jb, Vb, Tb), single = _checked(J, J_dot, tau)
     out = np.empty_like(Jb)
-    if not calls.aba_rows(dyn.flat, calls.SCRATCH, Jb, Vb, Tb, out):
+    if not calls.aba_rows(dyn.flat_for_calls, calls.SCRATCH, Jb, Vb, Tb, out):
         raise _not_finite()
     return out[0] if single else out
 

@@ -5,7 +5,7 @@ A pinocchio call from Python costs about as much as its algorithm, and convertin
 it (q = D·J, τ_J = Dᵀ·τ_q) with numpy costs as much again. Here the conversion, the algorithm (the compiled
 kinematics, RNEA, mass matrix and ABA of dynamics/compiled.py, checked against pinocchio to 1e-12) and the
 finiteness check of the result run in one compiled call on two arrays: the model's constants
-(DynamicsModel.flat) and a scratch array. The scratch is this module's own; the calls hold the GIL (and run
+(DynamicsModel.flat_for_calls) and a scratch array. The scratch is this module's own; the calls hold the GIL (and run
 without numba's reference counting), so two threads never share it at once. Each returns whether the result
 is finite; algorithms.py says which argument was not.
 """

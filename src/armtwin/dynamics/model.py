@@ -77,8 +77,12 @@ class DynamicsModel:
     faceplate_frame: int
     tcp_frame: int
     wrist_body: pin.Inertia  # the J6 link alone, in the J6 frame; tool and payload are added to it
-    #: The constants of `pin` as one read-only float array (`flat_constants`), for the compiled single calls.
+    #: The constants of `pin` as one read-only float array (`flat_constants`).
     flat: np.ndarray = field(init=False, repr=False, compare=False)
+    #: The same memory, writeable, as the compiled calls (dynamics/calls.py) are given it; they only read it.
+    #: numba's dispatcher types a writeable array on its fast path and a read-only one about 40 ns later (3 %
+    #: of a single call).
+    flat_for_calls: np.ndarray = field(init=False, repr=False, compare=False)
 
     def create_data(self) -> pin.Data:
         """Working memory for the algorithms (pinocchio Data)."""
@@ -94,7 +98,7 @@ _AXIS_INDEX = {"JointModelRX": 0.0, "JointModelRY": 1.0, "JointModelRZ": 2.0}
 
 
 def flat_constants(model: pin.Model) -> np.ndarray:
-    """The constants the compiled rnea, crba, gravity and aba read, in the order of FLAT_LAYOUT (read-only)."""
+    """The constants the compiled rnea, crba, gravity and aba read, in the order of FLAT_LAYOUT."""
     parts = {"R_parent": [model.jointPlacements[i].rotation for i in range(1, 7)],
              "p_parent": [model.jointPlacements[i].translation for i in range(1, 7)],
              "axis": [_AXIS_INDEX[joint.shortname()] for joint in model.joints[1:]],
@@ -103,9 +107,7 @@ def flat_constants(model: pin.Model) -> np.ndarray:
              "inertia": [model.inertias[i].inertia for i in range(1, 7)],
              "armature": model.armature, "gravity": model.gravity.linear,
              "D": serial_rate_map(), "D_inv": serial_rate_map_inverse()}
-    flat = np.concatenate([np.asarray(parts[name], dtype=float).ravel() for name in FLAT_LAYOUT])
-    flat.flags.writeable = False
-    return flat
+    return np.concatenate([np.asarray(parts[name], dtype=float).ravel() for name in FLAT_LAYOUT])
 
 
 def _body(link: LinkInertial) -> pin.Inertia:
@@ -174,7 +176,9 @@ def set_payload(dyn: DynamicsModel, payload: Payload) -> None:
             body += faceplate.act(pin.Inertia(load.mass, load.com, load.inertia))
     dyn.pin.inertias[6] = body
     dyn.payload = payload
-    dyn.flat = flat_constants(dyn.pin)
+    dyn.flat_for_calls = flat_constants(dyn.pin)
+    dyn.flat = dyn.flat_for_calls.view()
+    dyn.flat.flags.writeable = False
 
 
 def with_changes(dyn: DynamicsModel, payload: Payload | None = None, inertia_scale: float = 1.0,
