@@ -109,28 +109,29 @@ def _gravity_pendant(flat, s, J, tau):
 
 
 @inline
-def congruence6(D, M, out):
-    """out = Dᵀ·M·D for a 6×6 D = I + N over the nonzero entries of N (the joint maps are the identity plus one
-    shift, conventions.py): X = M·D is M with X[:, k] += N[r, k]·M[:, r], then out = Dᵀ·X is X with
-    out[k, :] += N[r, k]·X[r, :]. M is overwritten (it holds X for the second step); returns the sum of out."""
-    for i in range(6):
-        for j in range(6):
-            out[i, j] = M[i, j]
+def _add_column_shifts(D, src, out):
+    """out[:, k] += N[r, k]·src[:, r] over the nonzero entries of N = D − I (out = src·D if out starts as src)."""
     for r in range(6):
         for k in range(6):
             w = D[r, k] - 1.0 if r == k else D[r, k]
             if w != 0.0:
                 for i in range(6):
-                    out[i, k] += w * M[i, r]
+                    out[i, k] += w * src[i, r]
+
+
+@inline
+def congruence6(D, M, out):
+    """out = Dᵀ·M·D for a 6×6 D = I + N over the nonzero entries of N (the joint maps are the identity plus one
+    shift, conventions.py): X = M·D by column shifts, then outᵀ = Xᵀ·D the same way. M is overwritten (it holds
+    X for the second step); returns the sum of out."""
+    for i in range(6):
+        for j in range(6):
+            out[i, j] = M[i, j]
+    _add_column_shifts(D, M, out)
     for i in range(6):
         for j in range(6):
             M[i, j] = out[i, j]
-    for r in range(6):
-        for k in range(6):
-            w = D[r, k] - 1.0 if r == k else D[r, k]
-            if w != 0.0:
-                for j in range(6):
-                    out[k, j] += w * M[r, j]
+    _add_column_shifts(D, M.T, out.T)
     total = 0.0
     for i in range(6):
         for j in range(6):
