@@ -217,10 +217,11 @@ class PlacementStudy:
     def as_dict(self) -> dict:
         """JSON of `cell place`: the placements (Placement.as_dict: mm, deg), the gain, and the map at yaw 0."""
         x, y, frac, w = reach_map(self)
+        current = self.current.as_dict()
         return {"cell": self.cell_name, "positions": list(self.positions), "candidates": len(self.candidates),
-                "current": self.current.as_dict(), "best": self.best.as_dict(),
+                "current": current, "best": self.best.as_dict(),
                 "refined": [p.as_dict() for p in self.refined], "cycle_gain_s": self.cycle_gain_s,
-                "transfer_current_s": self.current.as_dict()["transfer_s"], "transfer_best_s": self.best.transfer_s,
+                "transfer_current_s": current["transfer_s"], "transfer_best_s": self.best.transfer_s,
                 "map": {"x_mm": (x * 1000).tolist(), "y_mm": (y * 1000).tolist(), "reachable_share": frac.tolist(),
                         "min_manipulability": [None if np.isnan(v) else float(v) for v in w]}}
 

@@ -140,12 +140,9 @@ class Tracking:
     points: tuple[PointError, ...]
 
     def as_dict(self) -> dict:
-        m = self.metrics
-        return {"payloads": [p.as_dict() for p in self.payloads], "max_error_mm": m.max_error_mm,
-                "rms_error_mm": m.rms_error_mm, "final_error_mm": m.final_error_mm,
-                "max_torque_ratio": m.max_torque_ratio, "torque_ratio_per_joint": list(m.torque_ratio_per_joint),
-                "max_joint_error_deg": m.max_joint_error_deg, "peak_tcp_accel_m_s2": m.peak_tcp_accel_m_s2,
-                "duration_s": m.duration_s, "controller": self.control_law,
+        """The payloads, the metrics' JSON without settling (a run is a path), the control law, the points."""
+        tracked = {k: v for k, v in self.metrics.as_dict().items() if k not in ("settle_time_s", "overshoot_mm")}
+        return {"payloads": [p.as_dict() for p in self.payloads], **tracked, "controller": self.control_law,
                 "points": [p.as_dict() for p in self.points]}
 
 
